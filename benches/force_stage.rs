@@ -1,1 +1,46 @@
-fn main() {}
+//! Force stage and whole step on the ringpack packing: contact forces over the Verlet list,
+//! the gather, and one full step (walls included).
+use criterion::{criterion_group, criterion_main, Criterion};
+use sheardem::engine::{force, BroadPhaseKind, Engine};
+use std::path::Path;
+
+fn bench(c: &mut Criterion) {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/ringpack.xyzr");
+    let spheres = sheardem::bench::read_xyzr(&p).expect("ringpack.xyzr beside the repository");
+    let mut world = sheardem::bench::ringpack_world(&spheres).unwrap();
+    let mut engine = Engine::new(BroadPhaseKind::Parry, 1e-3);
+    engine.prime(&mut world);
+    let mut g = c.benchmark_group("force_stage_ringpack");
+    g.sample_size(30);
+    g.bench_function("pair_forces", |b| {
+        b.iter(|| {
+            force::pair_forces(
+                &world.particles,
+                &mut engine.neighbours,
+                &world.interactions,
+                world.dt,
+            )
+        })
+    });
+    g.bench_function("wall_forces", |b| {
+        b.iter(|| {
+            force::wall_forces(
+                &world.particles,
+                &world.walls,
+                &mut engine.neighbours,
+                &world.interactions,
+                world.dt,
+            )
+        })
+    });
+    g.bench_function("gather", |b| {
+        b.iter(|| force::gather(&mut world.particles, &engine.neighbours, world.gravity, 0.0))
+    });
+    g.bench_function("whole_step", |b| {
+        b.iter(|| engine.step(&mut world, &mut ()).unwrap())
+    });
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);

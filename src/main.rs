@@ -1,1 +1,192 @@
-fn main() {}
+//! The `sheardem` command line. No physics here: commands parse their arguments, call the
+//! library and print a summary (or one JSON object with `--json`).
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use sheardem::engine::BroadPhaseKind;
+use sheardem::scenario::{self, Scenario};
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "sheardem",
+    version,
+    about = "DEM virtual laboratory for the stacked-ring simple shear test"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run every stage of a scenario and write its outputs.
+    ///
+    /// Example: sheardem run scenarios/verification/hertz-impact.toml --out out/impact
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key by its dotted path, e.g. --set simulation.dt_s=1e-7.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Random seed for generated specimens.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Continue from the newest checkpoint in the output directory.
+        #[arg(long)]
+        resume: bool,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Time N steps from a given packing (CONTRACT.md "Benchmark").
+    ///
+    /// Example: sheardem bench ringpack --input ../shared/bench/ringpack.xyzr --steps 2000
+    Bench {
+        /// Benchmark name: ringpack.
+        name: String,
+        /// Packing file (x y z radius ..., one header line).
+        #[arg(long)]
+        input: PathBuf,
+        /// Steps to time.
+        #[arg(long, default_value_t = 2000)]
+        steps: u64,
+        /// Broad phase: parry or cells.
+        #[arg(long, default_value = "parry")]
+        broadphase: String,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Verlet skin in metres (the peers' runs use 1 mm).
+        #[arg(long, default_value_t = 1e-3)]
+        skin: f64,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn threads(n: Option<usize>) -> Result<()> {
+    if let Some(n) = n {
+        if n == 0 {
+            bail!("--threads must be at least 1");
+        }
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build_global()
+            .context("cannot set up the thread pool")?;
+    }
+    Ok(())
+}
+
+fn default_out(scenario: &Path) -> PathBuf {
+    let stem = scenario
+        .file_stem()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_else(|| "run".into());
+    PathBuf::from("out").join(stem)
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Run {
+            scenario: path,
+            out,
+            set,
+            seed: _,
+            threads: t,
+            resume,
+            force,
+            json,
+        } => {
+            threads(t)?;
+            let sc = scenario::load(&path, &set)?;
+            let dir = out.unwrap_or_else(|| default_out(&path));
+            match sc {
+                Scenario::Free(s) => {
+                    if resume {
+                        bail!("--resume: free-form scenarios are short and write no checkpoints; run them again");
+                    }
+                    let problem = s.build()?;
+                    sheardem::output::prepare_dir(&dir, force)?;
+                    let summary = sheardem::protocol::free::run(problem, &dir)?;
+                    if json {
+                        println!("{}", serde_json::to_string(&summary)?);
+                    } else {
+                        println!(
+                            "{}: {} spheres, {} steps in {:.2} s; energy {:.6e} J -> {:.6e} J; outputs in {}",
+                            path.display(),
+                            summary.particles,
+                            summary.steps,
+                            summary.wall_s,
+                            summary.energy_initial_j,
+                            summary.energy_final_j,
+                            dir.display()
+                        );
+                    }
+                }
+            }
+            Ok(())
+        }
+        Command::Bench {
+            name,
+            input,
+            steps,
+            broadphase,
+            threads: t,
+            skin,
+            json,
+        } => {
+            if name != "ringpack" {
+                bail!("unknown benchmark `{name}` (expected ringpack)");
+            }
+            let kind = BroadPhaseKind::parse(&broadphase)
+                .with_context(|| format!("--broadphase {broadphase}: expected parry or cells"))?;
+            threads(t)?;
+            let r = sheardem::bench::ringpack(&input, steps, kind, skin)?;
+            if json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!(
+                    "ringpack: {} spheres, {} steps, {} threads, broad phase {}: {:.3} s, {:.4} us/particle-step, \
+                     {:.3e} contact updates/s, {} contacts ({} list pairs, {} rebuilds)",
+                    r.particles,
+                    r.steps,
+                    r.threads,
+                    r.broadphase,
+                    r.wall_s,
+                    r.us_per_particle_step,
+                    r.contact_updates_per_s,
+                    r.contacts,
+                    r.neighbour_pairs,
+                    r.rebuilds
+                );
+                println!(
+                    "  stages (s): integrate {:.3}, neighbours {:.3}, contacts {:.3}, gather {:.3}",
+                    r.stage_s[0], r.stage_s[1], r.stage_s[2], r.stage_s[3]
+                );
+            }
+            Ok(())
+        }
+    }
+}

@@ -28,6 +28,8 @@ pub struct ContactForce {
     pub force: Vec3,
     /// Rolling moment on body 1 (N m).
     pub rolling_moment: Vec3,
+    /// Normal tangent stiffness dF_n/d(delta) (N/m), e.g. for servo gains and time steps.
+    pub stiffness: f64,
     /// Whether the contact slides (Coulomb limit reached).
     pub sliding: bool,
 }
@@ -74,6 +76,7 @@ impl ContactModel {
             tangential,
             force: tangential - kin.normal * normal,
             rolling_moment,
+            stiffness: nr.stiffness,
             sliding,
         }
     }

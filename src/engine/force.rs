@@ -1,0 +1,207 @@
+//! The force stage: contact forces on every neighbour slot, then a gather per particle.
+//!
+//! Each slot is evaluated independently (in parallel) and writes only its own output. The
+//! gather then sums, for each particle, its slots in a fixed order (slots where it is the
+//! first body, then where it is the second, then its wall slots). No atomics, no locks, and
+//! the same floating-point sums for any number of threads.
+use super::interactions::Interactions;
+use super::neighbours::{Neighbours, SlotForce};
+use super::particles::Particles;
+use super::walls::WallSet;
+use crate::device::parts::dispatcher;
+use crate::Vec3;
+use contact::{History, Kinematics};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query::QueryDispatcher;
+use parry3d_f64::shape::Ball;
+use rayon::prelude::*;
+
+const MIN_LEN: usize = 512;
+
+/// Evaluate every particle-particle slot.
+pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt: f64) {
+    let (pi, pj) = (&nb.pi, &nb.pj);
+    nb.pair_history
+        .par_iter_mut()
+        .zip(nb.pair_force.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(s, (h, out))| {
+            let (i, j) = (pi[s] as usize, pj[s] as usize);
+            *out = pair_force(p, inter, i, j, dt, h);
+        });
+}
+
+#[inline]
+fn pair_force(
+    p: &Particles,
+    inter: &Interactions,
+    i: usize,
+    j: usize,
+    dt: f64,
+    h: &mut History,
+) -> SlotForce {
+    let d = p.pos[j] - p.pos[i];
+    let (ri, rj) = (p.radius[i], p.radius[j]);
+    let rs = ri + rj;
+    let dist2 = d.norm_squared();
+    if dist2 >= rs * rs {
+        *h = History::default();
+        return SlotForce::default();
+    }
+    let dist = dist2.sqrt();
+    let n = d / dist;
+    let overlap = rs - dist;
+    let (li, lj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+    let vci = p.vel[i] + p.omega[i].cross(&(n * li));
+    let vcj = p.vel[j] - p.omega[j].cross(&(n * lj));
+    let (mi, mj) = (p.mass[i], p.mass[j]);
+    let kin = Kinematics {
+        normal: n,
+        overlap,
+        radius_eff: ri * rj / rs,
+        mass_eff: mi * mj / (mi + mj),
+        v_rel: vcj - vci,
+        w_rel: p.omega[j] - p.omega[i],
+        mu_r: inter.mu_r_mix.mix(p.mu_r[i], p.mu_r[j]),
+    };
+    let c = inter
+        .pair(p.material[i], p.material[j])
+        .evaluate(&kin, dt, h);
+    let nxt = n.cross(&c.tangential);
+    SlotForce {
+        force: c.force,
+        torque_1: nxt * li + c.rolling_moment,
+        torque_2: nxt * lj - c.rolling_moment,
+        overlap,
+        normal: c.normal,
+        tangential: c.tangential.norm(),
+        stiffness: c.stiffness,
+    }
+}
+
+/// Evaluate every particle-wall slot through Parry's contact query.
+pub fn wall_forces(
+    p: &Particles,
+    walls: &WallSet,
+    nb: &mut Neighbours,
+    inter: &Interactions,
+    dt: f64,
+) {
+    let (wp, ww) = (&nb.wp, &nb.ww);
+    let disp = dispatcher();
+    nb.wall_history
+        .par_iter_mut()
+        .zip(nb.wall_force.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN / 4)
+        .for_each(|(s, (h, out))| {
+            let (i, w) = (wp[s] as usize, ww[s]);
+            let wall = &walls.walls[w as usize];
+            let x = p.pos[i];
+            let r = p.radius[i];
+            let pos12 = wall
+                .pose
+                .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
+            let hit = disp.contact(&pos12, wall.shape.as_ref(), &Ball::new(r), 0.0);
+            let Ok(Some(contact)) = hit else {
+                *h = History::default();
+                *out = SlotForce::default();
+                return;
+            };
+            if contact.dist >= 0.0 {
+                *h = History::default();
+                *out = SlotForce::default();
+                return;
+            }
+            // normal from the particle (body 1) towards the wall (body 2), in the world frame
+            let nw = wall.pose.rotation * contact.normal1;
+            let n = -Vec3::new(nw.x, nw.y, nw.z);
+            let overlap = -contact.dist;
+            let l = r - 0.5 * overlap;
+            let cp = x + n * l;
+            let kin = Kinematics {
+                normal: n,
+                overlap,
+                radius_eff: r,
+                mass_eff: p.mass[i],
+                v_rel: wall.velocity_at(&cp) - (p.vel[i] + p.omega[i].cross(&(n * l))),
+                w_rel: wall.angular_velocity - p.omega[i],
+                mu_r: p.mu_r[i],
+            };
+            let c = inter.with_wall(w, p.material[i]).evaluate(&kin, dt, h);
+            let nxt = n.cross(&c.tangential);
+            *out = SlotForce {
+                force: c.force,
+                torque_1: nxt * l + c.rolling_moment,
+                // moment on the wall about its origin
+                torque_2: (cp - wall.origin()).cross(&(-c.force)) - c.rolling_moment,
+                overlap,
+                normal: c.normal,
+                tangential: c.tangential.norm(),
+                stiffness: c.stiffness,
+            };
+        });
+}
+
+/// Sum slot outputs into particle forces and moments, add gravity and local damping.
+pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: f64) {
+    let Particles {
+        force,
+        torque,
+        mass,
+        vel,
+        omega,
+        ..
+    } = p;
+    force
+        .par_iter_mut()
+        .zip(torque.par_iter_mut())
+        .enumerate()
+        .with_min_len(MIN_LEN)
+        .for_each(|(i, (f, t))| {
+            let mut fs = Vec3::zeros();
+            let mut ts = Vec3::zeros();
+            for s in nb.i_start[i]..nb.i_start[i + 1] {
+                let o = &nb.pair_force[s as usize];
+                fs += o.force;
+                ts += o.torque_1;
+            }
+            for k in nb.j_start[i]..nb.j_start[i + 1] {
+                let o = &nb.pair_force[nb.j_slots[k as usize] as usize];
+                fs -= o.force;
+                ts += o.torque_2;
+            }
+            for s in nb.w_start[i]..nb.w_start[i + 1] {
+                let o = &nb.wall_force[s as usize];
+                fs += o.force;
+                ts += o.torque_1;
+            }
+            fs += gravity * mass[i];
+            if local_damping > 0.0 {
+                fs = contact::body::local_damping(fs, vel[i], local_damping);
+                ts = contact::body::local_damping(ts, omega[i], local_damping);
+            }
+            *f = fs;
+            *t = ts;
+        });
+}
+
+/// Sum what the particles exert on each wall (sequentially, in slot order).
+pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours) {
+    for w in &mut walls.walls {
+        w.force = Vec3::zeros();
+        w.moment = Vec3::zeros();
+        w.stiffness = 0.0;
+        w.contacts = 0;
+    }
+    for (s, o) in nb.wall_force.iter().enumerate() {
+        if o.overlap > 0.0 {
+            let w = &mut walls.walls[nb.ww[s] as usize];
+            w.force -= o.force;
+            w.moment += o.torque_2;
+            w.stiffness += o.stiffness;
+            w.contacts += 1;
+        }
+    }
+}

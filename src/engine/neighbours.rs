@@ -1,0 +1,228 @@
+//! Verlet neighbour lists and the contact history they carry.
+//!
+//! The lists hold every particle pair and particle-wall pair that can come into contact before
+//! the skin is used up. They are rebuilt only when some particle has moved more than half the
+//! skin (or a particle and a wall together more than the whole skin) since the last build.
+//! History lives in the list slots, keyed by the ordered pair `(i, j)` (`i < j`) or
+//! `(particle, wall)`: a rebuild carries it across by a merge of the two sorted lists, so a
+//! contact keeps its shear spring whatever the broad phase does.
+use super::broad_phase::BroadPhase;
+use super::walls::WallSet;
+use crate::device::parts::dispatcher;
+use crate::Vec3;
+use contact::History;
+use parry3d_f64::bounding_volume::BoundingVolume;
+use parry3d_f64::math::Pose;
+use parry3d_f64::query::QueryDispatcher;
+use parry3d_f64::shape::Ball;
+
+/// What one contact slot produced at the last force stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct SlotForce {
+    /// Force on the first body (particle i) (N).
+    pub force: Vec3,
+    /// Moment on the first body (N m).
+    pub torque_1: Vec3,
+    /// Moment on the second body (particle j; for a wall, about the wall origin) (N m).
+    pub torque_2: Vec3,
+    /// Overlap (m); 0 when the slot is not in contact.
+    pub overlap: f64,
+    /// Normal force magnitude (N).
+    pub normal: f64,
+    /// Tangential force magnitude (N).
+    pub tangential: f64,
+    /// Normal tangent stiffness (N/m).
+    pub stiffness: f64,
+}
+
+/// Verlet lists of particle pairs and particle-wall pairs.
+#[derive(Default)]
+pub struct Neighbours {
+    /// Skin distance (m).
+    pub skin: f64,
+    /// First particle of each pair slot (sorted with `j`).
+    pub pi: Vec<u32>,
+    /// Second particle of each pair slot (`pi < pj`).
+    pub pj: Vec<u32>,
+    /// History of each pair slot.
+    pub pair_history: Vec<History>,
+    /// Output of each pair slot.
+    pub pair_force: Vec<SlotForce>,
+    /// `i_start[p]..i_start[p+1]`: pair slots whose first particle is p.
+    pub i_start: Vec<u32>,
+    /// Pair slots ordered by second particle, ascending slot within a particle.
+    pub j_slots: Vec<u32>,
+    /// `j_start[p]..j_start[p+1]` indexes `j_slots` for particle p.
+    pub j_start: Vec<u32>,
+    /// Particle of each wall slot (sorted with `ww`).
+    pub wp: Vec<u32>,
+    /// Wall of each wall slot.
+    pub ww: Vec<u16>,
+    /// History of each wall slot.
+    pub wall_history: Vec<History>,
+    /// Output of each wall slot.
+    pub wall_force: Vec<SlotForce>,
+    /// `w_start[p]..w_start[p+1]`: wall slots of particle p.
+    pub w_start: Vec<u32>,
+    /// Positions at the last build.
+    ref_pos: Vec<Vec3>,
+    /// Wall origins at the last build.
+    ref_walls: Vec<Vec3>,
+    /// Number of builds so far.
+    pub builds: u64,
+}
+
+impl Neighbours {
+    /// Empty lists with the given skin.
+    pub fn new(skin: f64) -> Self {
+        Self {
+            skin,
+            ..Default::default()
+        }
+    }
+
+    /// Whether the lists must be rebuilt for the current positions.
+    pub fn stale(&self, pos: &[Vec3], walls: &WallSet) -> bool {
+        if self.ref_pos.len() != pos.len() || self.ref_walls.len() != walls.len() {
+            return true;
+        }
+        use rayon::prelude::*;
+        let dmax2 = pos
+            .par_iter()
+            .zip(&self.ref_pos)
+            .with_min_len(4096)
+            .map(|(a, b)| (a - b).norm_squared())
+            .reduce(|| 0.0, f64::max);
+        let dmax = dmax2.sqrt();
+        let wmax = walls
+            .walls
+            .iter()
+            .zip(&self.ref_walls)
+            .map(|(w, r)| (w.origin() - r).norm())
+            .fold(0.0, f64::max);
+        2.0 * dmax > self.skin || dmax + wmax > self.skin
+    }
+
+    /// Rebuild both lists, carrying history over.
+    pub fn rebuild(
+        &mut self,
+        bp: &mut dyn BroadPhase,
+        pos: &[Vec3],
+        radius: &[f64],
+        walls: &WallSet,
+    ) {
+        let n = pos.len();
+        bp.build(pos, radius, self.skin);
+        let mut pairs = Vec::new();
+        bp.pairs(pos, radius, self.skin, &mut pairs);
+        self.merge_pairs(&pairs, n);
+
+        // particle-wall candidates: Bvh/cell query with the wall's AABB, then Parry's exact
+        // contact query with the skin as prediction distance
+        let disp = dispatcher();
+        let mut wall_pairs: Vec<(u32, u16)> = Vec::new();
+        let mut hits = Vec::new();
+        for (w, wall) in walls.walls.iter().enumerate() {
+            let aabb = wall.shape.compute_aabb(&wall.pose).loosened(self.skin);
+            bp.query_aabb(&aabb, &mut hits);
+            for &p in &hits {
+                let c = pos[p as usize];
+                let ball_pose =
+                    Pose::from_translation(parry3d_f64::math::Vector::new(c.x, c.y, c.z));
+                let pos12 = wall.pose.inv_mul(&ball_pose);
+                let ball = Ball::new(radius[p as usize]);
+                if let Ok(Some(_)) = disp.contact(&pos12, wall.shape.as_ref(), &ball, self.skin) {
+                    wall_pairs.push((p, w as u16));
+                }
+            }
+        }
+        wall_pairs.sort_unstable();
+        self.merge_walls(&wall_pairs, n);
+
+        self.ref_pos.clear();
+        self.ref_pos.extend_from_slice(pos);
+        self.ref_walls = walls.walls.iter().map(|w| w.origin()).collect();
+        self.builds += 1;
+    }
+
+    fn merge_pairs(&mut self, pairs: &[(u32, u32)], n: usize) {
+        let mut hist = Vec::with_capacity(pairs.len());
+        let mut k = 0;
+        for &(i, j) in pairs {
+            while k < self.pi.len() && (self.pi[k], self.pj[k]) < (i, j) {
+                k += 1;
+            }
+            if k < self.pi.len() && (self.pi[k], self.pj[k]) == (i, j) {
+                hist.push(self.pair_history[k]);
+            } else {
+                hist.push(History::default());
+            }
+        }
+        self.pi = pairs.iter().map(|p| p.0).collect();
+        self.pj = pairs.iter().map(|p| p.1).collect();
+        self.pair_history = hist;
+        self.pair_force = vec![SlotForce::default(); pairs.len()];
+        self.i_start = starts(&self.pi, n);
+        // slots grouped by second particle, ascending slot index inside each group
+        let mut count = vec![0u32; n + 1];
+        for &j in &self.pj {
+            count[j as usize + 1] += 1;
+        }
+        for p in 0..n {
+            count[p + 1] += count[p];
+        }
+        self.j_start = count.clone();
+        self.j_slots = vec![0; pairs.len()];
+        for (s, &j) in self.pj.iter().enumerate() {
+            self.j_slots[count[j as usize] as usize] = s as u32;
+            count[j as usize] += 1;
+        }
+    }
+
+    fn merge_walls(&mut self, pairs: &[(u32, u16)], n: usize) {
+        let mut hist = Vec::with_capacity(pairs.len());
+        let mut k = 0;
+        for &(p, w) in pairs {
+            while k < self.wp.len() && (self.wp[k], self.ww[k]) < (p, w) {
+                k += 1;
+            }
+            if k < self.wp.len() && (self.wp[k], self.ww[k]) == (p, w) {
+                hist.push(self.wall_history[k]);
+            } else {
+                hist.push(History::default());
+            }
+        }
+        self.wp = pairs.iter().map(|p| p.0).collect();
+        self.ww = pairs.iter().map(|p| p.1).collect();
+        self.wall_history = hist;
+        self.wall_force = vec![SlotForce::default(); pairs.len()];
+        self.w_start = starts(&self.wp, n);
+    }
+
+    /// Forget every stored shear force and rolling moment (used between preparation stages).
+    pub fn clear_history(&mut self) {
+        self.pair_history
+            .iter_mut()
+            .for_each(|h| *h = History::default());
+        self.wall_history
+            .iter_mut()
+            .for_each(|h| *h = History::default());
+    }
+
+    /// Force a rebuild at the next step.
+    pub fn invalidate(&mut self) {
+        self.ref_pos.clear();
+    }
+}
+
+/// CSR starts of a sorted key list over `n` keys.
+fn starts(keys: &[u32], n: usize) -> Vec<u32> {
+    let mut s = vec![0u32; n + 1];
+    for &k in keys {
+        s[k as usize + 1] += 1;
+    }
+    for p in 0..n {
+        s[p + 1] += s[p];
+    }
+    s
+}

@@ -1,0 +1,196 @@
+//! One explicit DEM step and the bundle of state it advances.
+use super::broad_phase::{BroadPhase, BroadPhaseKind};
+use super::force;
+use super::integrate;
+use super::interactions::Interactions;
+use super::neighbours::Neighbours;
+use super::particles::Particles;
+use super::walls::WallSet;
+use crate::Vec3;
+use std::time::{Duration, Instant};
+use thiserror::Error;
+
+/// Everything a step advances: particles, walls, their interactions and the clock.
+#[derive(Clone)]
+pub struct World {
+    /// The spheres.
+    pub particles: Particles,
+    /// The walls (device parts).
+    pub walls: WallSet,
+    /// Contact models.
+    pub interactions: Interactions,
+    /// Gravitational acceleration (m/s^2).
+    pub gravity: Vec3,
+    /// Timestep (s).
+    pub dt: f64,
+    /// Simulated time (s).
+    pub time: f64,
+    /// Steps done.
+    pub steps: u64,
+    /// PFC local damping coefficient alpha (0 = none).
+    pub local_damping: f64,
+}
+
+/// Code that runs inside a step: device bodies, servos, effects. Every method defaults to
+/// doing nothing.
+pub trait StepHook {
+    /// After the particles drifted, before neighbour lists and forces: move kinematic bodies.
+    fn pre_force(&mut self, _world: &mut World) {}
+    /// After the force stage, before the closing half-kick: read wall loads, edit forces.
+    fn post_force(&mut self, _world: &mut World, _neighbours: &Neighbours) {}
+}
+
+impl StepHook for () {}
+
+/// Why a step failed.
+#[derive(Debug, Clone, Error, PartialEq)]
+#[non_exhaustive]
+pub enum StepError {
+    /// A particle's position, velocity or force is not finite.
+    #[error("particle {particle} has a non-finite state at step {step} (t = {time:.6e} s); the timestep is probably too large for the contact stiffness")]
+    NonFinite {
+        /// Particle id.
+        particle: usize,
+        /// Step number.
+        step: u64,
+        /// Simulated time.
+        time: f64,
+    },
+}
+
+/// Wall-clock time spent in each stage.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct StageTimes {
+    /// Integration (kicks and drift).
+    pub integrate: Duration,
+    /// Neighbour-list checks and rebuilds.
+    pub neighbours: Duration,
+    /// Contact force evaluation.
+    pub contacts: Duration,
+    /// Gather into particles and walls.
+    pub gather: Duration,
+}
+
+/// The engine: broad phase, neighbour lists and scratch. The state lives in [`World`].
+pub struct Engine {
+    /// Broad phase used for list rebuilds.
+    pub broad_phase: Box<dyn BroadPhase>,
+    /// Verlet lists and contact history.
+    pub neighbours: Neighbours,
+    /// Time per stage.
+    pub times: StageTimes,
+    primed: bool,
+}
+
+impl Engine {
+    /// An engine with the given broad phase and Verlet skin (m).
+    pub fn new(kind: BroadPhaseKind, skin: f64) -> Self {
+        Self {
+            broad_phase: kind.create(),
+            neighbours: Neighbours::new(skin),
+            times: StageTimes::default(),
+            primed: false,
+        }
+    }
+
+    /// Build the lists and evaluate forces at the current state (called by the first step).
+    pub fn prime(&mut self, world: &mut World) {
+        self.refresh_lists(world);
+        self.forces(world);
+        self.primed = true;
+    }
+
+    fn refresh_lists(&mut self, world: &World) {
+        let t = Instant::now();
+        if self.neighbours.stale(&world.particles.pos, &world.walls) {
+            self.neighbours.rebuild(
+                self.broad_phase.as_mut(),
+                &world.particles.pos,
+                &world.particles.radius,
+                &world.walls,
+            );
+        }
+        self.times.neighbours += t.elapsed();
+    }
+
+    fn forces(&mut self, world: &mut World) {
+        let t = Instant::now();
+        force::pair_forces(
+            &world.particles,
+            &mut self.neighbours,
+            &world.interactions,
+            world.dt,
+        );
+        force::wall_forces(
+            &world.particles,
+            &world.walls,
+            &mut self.neighbours,
+            &world.interactions,
+            world.dt,
+        );
+        let t2 = Instant::now();
+        self.times.contacts += t2 - t;
+        force::gather(
+            &mut world.particles,
+            &self.neighbours,
+            world.gravity,
+            world.local_damping,
+        );
+        force::wall_loads(&mut world.walls, &self.neighbours);
+        self.times.gather += t2.elapsed();
+    }
+
+    /// Advance `world` by one timestep.
+    pub fn step(&mut self, world: &mut World, hook: &mut dyn StepHook) -> Result<(), StepError> {
+        if !self.primed {
+            self.prime(world);
+        }
+        let dt = world.dt;
+        let t = Instant::now();
+        integrate::half_kick(&mut world.particles, dt);
+        integrate::drift(&mut world.particles, dt);
+        self.times.integrate += t.elapsed();
+        hook.pre_force(world);
+        self.refresh_lists(world);
+        self.forces(world);
+        hook.post_force(world, &self.neighbours);
+        let t = Instant::now();
+        integrate::half_kick(&mut world.particles, dt);
+        self.times.integrate += t.elapsed();
+        world.steps += 1;
+        world.time = world.steps as f64 * dt;
+        if world.steps.is_multiple_of(256) {
+            self.check_finite(world)?;
+        }
+        Ok(())
+    }
+
+    /// Fail if any particle state is not finite.
+    pub fn check_finite(&self, world: &World) -> Result<(), StepError> {
+        let p = &world.particles;
+        for i in 0..p.len() {
+            let ok = p.pos[i]
+                .iter()
+                .chain(p.vel[i].iter())
+                .chain(p.force[i].iter())
+                .all(|x| x.is_finite());
+            if !ok {
+                return Err(StepError::NonFinite {
+                    particle: i,
+                    step: world.steps,
+                    time: world.time,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Overlapping particle pairs at the last force stage.
+    pub fn contact_count(&self) -> usize {
+        self.neighbours
+            .pair_force
+            .iter()
+            .filter(|o| o.overlap > 0.0)
+            .count()
+    }
+}

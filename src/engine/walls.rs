@@ -1,0 +1,113 @@
+//! Rigid walls: the device's parts as the engine sees them.
+//!
+//! A wall is a Parry shape at a pose with a velocity. Who moves it (a prescribed velocity, a
+//! servo, a ring's equation of motion) is the device's business; the engine only reads the
+//! pose and velocity and writes back what the particles exert on it.
+use crate::Vec3;
+use parry3d_f64::math::Pose;
+use parry3d_f64::shape::SharedShape;
+
+/// Index of a wall in its [`WallSet`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[repr(transparent)]
+pub struct WallId(pub u16);
+
+/// One rigid wall.
+#[derive(Clone)]
+pub struct Wall {
+    /// Name used in outputs (`wall:NAME`).
+    pub name: String,
+    /// Collision shape, in the wall's frame.
+    pub shape: SharedShape,
+    /// Pose of the wall frame in the world.
+    pub pose: Pose,
+    /// Linear velocity of the wall frame (m/s).
+    pub velocity: Vec3,
+    /// Angular velocity about the wall frame's origin (rad/s).
+    pub angular_velocity: Vec3,
+    /// Material index (into [`Interactions`](super::Interactions) wall materials).
+    pub material: u16,
+    /// Sum of the forces the particles exert on the wall at the last step (N).
+    pub force: Vec3,
+    /// Sum of the moments about the wall origin at the last step (N m).
+    pub moment: Vec3,
+    /// Sum of the normal tangent stiffnesses of its contacts (N/m), for servo gains.
+    pub stiffness: f64,
+    /// Number of particles touching it.
+    pub contacts: u32,
+}
+
+impl Wall {
+    /// A wall at rest with no load.
+    pub fn new(name: impl Into<String>, shape: SharedShape, pose: Pose, material: u16) -> Self {
+        Self {
+            name: name.into(),
+            shape,
+            pose,
+            velocity: Vec3::zeros(),
+            angular_velocity: Vec3::zeros(),
+            material,
+            force: Vec3::zeros(),
+            moment: Vec3::zeros(),
+            stiffness: 0.0,
+            contacts: 0,
+        }
+    }
+
+    /// World position of the wall frame's origin.
+    pub fn origin(&self) -> Vec3 {
+        let t = self.pose.translation;
+        Vec3::new(t.x, t.y, t.z)
+    }
+
+    /// Velocity of the wall material at world point `p`.
+    #[inline]
+    pub fn velocity_at(&self, p: &Vec3) -> Vec3 {
+        self.velocity + self.angular_velocity.cross(&(p - self.origin()))
+    }
+
+    /// Move the wall frame by `d` (m).
+    pub fn translate(&mut self, d: Vec3) {
+        self.pose.translation.x += d.x;
+        self.pose.translation.y += d.y;
+        self.pose.translation.z += d.z;
+    }
+}
+
+/// All walls of a simulation, addressed by [`WallId`].
+#[derive(Clone, Default)]
+pub struct WallSet {
+    /// The walls, in id order.
+    pub walls: Vec<Wall>,
+}
+
+impl WallSet {
+    /// Add a wall; returns its id.
+    pub fn push(&mut self, wall: Wall) -> WallId {
+        self.walls.push(wall);
+        WallId((self.walls.len() - 1) as u16)
+    }
+    /// Number of walls.
+    pub fn len(&self) -> usize {
+        self.walls.len()
+    }
+    /// Whether there are none.
+    pub fn is_empty(&self) -> bool {
+        self.walls.is_empty()
+    }
+    /// The wall with this id.
+    pub fn get(&self, id: WallId) -> &Wall {
+        &self.walls[id.0 as usize]
+    }
+    /// The wall with this id, mutably.
+    pub fn get_mut(&mut self, id: WallId) -> &mut Wall {
+        &mut self.walls[id.0 as usize]
+    }
+    /// Find a wall by name.
+    pub fn find(&self, name: &str) -> Option<WallId> {
+        self.walls
+            .iter()
+            .position(|w| w.name == name)
+            .map(|i| WallId(i as u16))
+    }
+}

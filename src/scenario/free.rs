@@ -1,0 +1,261 @@
+//! The free-form scenario kind: explicit spheres and planar walls, for verification problems.
+use super::common::{material_index, vec3, ContactSpec, MaterialSpec, WallContact};
+use crate::engine::{timestep, BroadPhaseKind, Wall, WallSet, World};
+use crate::engine::{Particles, StepHook};
+use anyhow::{bail, Context, Result};
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::shape::SharedShape;
+use serde::Deserialize;
+
+/// A free-form scenario file (`kind = "free"`).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FreeScenario {
+    /// Always `free`.
+    pub kind: String,
+    /// Optional title.
+    #[serde(default)]
+    pub title: String,
+    /// Time stepping and outputs.
+    pub simulation: SimulationSpec,
+    /// Contact law.
+    #[serde(default)]
+    pub contact: ContactSpec,
+    /// Materials.
+    pub materials: Vec<MaterialSpec>,
+    /// Spheres.
+    #[serde(default)]
+    pub spheres: Vec<SphereSpec>,
+    /// Planar walls.
+    #[serde(default)]
+    pub walls: Vec<PlaneSpec>,
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// Timestep (s).
+    pub dt_s: f64,
+    /// Simulated duration (s).
+    pub end_time_s: f64,
+    /// Interval between output rows (s).
+    pub output_interval_s: f64,
+    /// Gravity vector (m/s^2); default none.
+    #[serde(default)]
+    pub gravity_m_s2: [f64; 3],
+    /// Largest allowed fraction of the critical timestep.
+    #[serde(default = "default_safety")]
+    pub dt_safety: f64,
+    /// Verlet skin (m); default 0.1 times the smallest diameter.
+    pub skin_m: Option<f64>,
+    /// `parry` or `cells`.
+    #[serde(default = "default_bp")]
+    pub broadphase: String,
+    /// PFC local damping coefficient.
+    #[serde(default)]
+    pub local_damping: f64,
+}
+
+fn default_safety() -> f64 {
+    timestep::DEFAULT_SAFETY
+}
+fn default_bp() -> String {
+    "parry".into()
+}
+
+/// `[[spheres]]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SphereSpec {
+    /// Centre (m).
+    pub position_m: [f64; 3],
+    /// Radius (m).
+    pub radius_m: f64,
+    /// Material name.
+    pub material: String,
+    /// Initial velocity (m/s).
+    #[serde(default)]
+    pub velocity_m_s: [f64; 3],
+    /// Initial angular velocity (rad/s).
+    #[serde(default)]
+    pub angular_velocity_rad_s: [f64; 3],
+    /// Rolling-resistance coefficient.
+    #[serde(default)]
+    pub mu_r: f64,
+}
+
+/// `[[walls]]`: an infinite plane.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlaneSpec {
+    /// Name (outputs say `wall:NAME`).
+    pub name: String,
+    /// A point on the plane (m).
+    pub point_m: [f64; 3],
+    /// Normal pointing into the space where the spheres are.
+    pub normal: [f64; 3],
+    /// Material name.
+    pub material: String,
+    /// Sphere-wall friction.
+    #[serde(default)]
+    pub friction: f64,
+}
+
+/// A built free-form problem, ready to run.
+pub struct FreeProblem {
+    /// The state.
+    pub world: World,
+    /// Broad phase.
+    pub broadphase: BroadPhaseKind,
+    /// Verlet skin (m).
+    pub skin: f64,
+    /// End time (s).
+    pub end_time: f64,
+    /// Output interval (s).
+    pub output_interval: f64,
+}
+
+impl FreeScenario {
+    /// Check values that the types cannot.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.simulation;
+        for (k, v) in [
+            ("dt_s", s.dt_s),
+            ("end_time_s", s.end_time_s),
+            ("output_interval_s", s.output_interval_s),
+        ] {
+            if !(v > 0.0) || !v.is_finite() {
+                bail!("simulation.{k} = {v} must be a positive number of seconds");
+            }
+        }
+        if !(s.dt_safety > 0.0 && s.dt_safety <= 1.0) {
+            bail!("simulation.dt_safety = {} must be in (0, 1]", s.dt_safety);
+        }
+        if BroadPhaseKind::parse(&s.broadphase).is_none() {
+            bail!(
+                "simulation.broadphase = \"{}\" is unknown (expected \"parry\" or \"cells\")",
+                s.broadphase
+            );
+        }
+        if !(0.0..1.0).contains(&s.local_damping) {
+            bail!(
+                "simulation.local_damping = {} must be in [0, 1)",
+                s.local_damping
+            );
+        }
+        if self.materials.is_empty() {
+            bail!("no [[materials]] given");
+        }
+        for (i, sp) in self.spheres.iter().enumerate() {
+            if !(sp.radius_m > 0.0) || !sp.radius_m.is_finite() {
+                bail!(
+                    "spheres[{i}].radius_m = {} must be a positive length",
+                    sp.radius_m
+                );
+            }
+            if !(sp.mu_r >= 0.0) {
+                bail!("spheres[{i}].mu_r = {} must be >= 0", sp.mu_r);
+            }
+        }
+        Ok(())
+    }
+
+    /// Build the world and check the timestep against the critical one.
+    pub fn build(&self) -> Result<FreeProblem> {
+        let materials = self
+            .materials
+            .iter()
+            .map(|m| m.material())
+            .collect::<Result<Vec<_>>>()?;
+        let mut particles = Particles::default();
+        for (i, s) in self.spheres.iter().enumerate() {
+            let what = format!("spheres[{i}]");
+            let m = material_index(&self.materials, &s.material, &what)?;
+            let id = particles.push(
+                vec3(s.position_m, &format!("{what}.position_m"))?,
+                s.radius_m,
+                materials[m as usize].density_kg_m3,
+                m,
+            ) as usize;
+            particles.vel[id] = vec3(s.velocity_m_s, &format!("{what}.velocity_m_s"))?;
+            particles.omega[id] = vec3(
+                s.angular_velocity_rad_s,
+                &format!("{what}.angular_velocity_rad_s"),
+            )?;
+            particles.mu_r[id] = s.mu_r;
+        }
+        let mut walls = WallSet::default();
+        let mut wall_contacts = Vec::new();
+        for (i, w) in self.walls.iter().enumerate() {
+            let what = format!("walls[{i}] ({})", w.name);
+            let n = vec3(w.normal, &format!("{what}.normal"))?;
+            if n.norm() < 1e-12 {
+                bail!("{what}.normal must not be zero");
+            }
+            let n = n.normalize();
+            let p = vec3(w.point_m, &format!("{what}.point_m"))?;
+            let m = material_index(&self.materials, &w.material, &what)?;
+            if walls.find(&w.name).is_some() {
+                bail!("{what}: two walls are called `{}`", w.name);
+            }
+            let shape = SharedShape::halfspace(Vector::new(n.x, n.y, n.z));
+            walls.push(Wall::new(
+                &w.name,
+                shape,
+                Pose::from_translation(Vector::new(p.x, p.y, p.z)),
+                m,
+            ));
+            wall_contacts.push(WallContact {
+                material: m,
+                friction: w.friction,
+            });
+        }
+        let interactions = self
+            .contact
+            .interactions(&materials, &wall_contacts)
+            .context("in [contact] or [[walls]]")?;
+        let s = &self.simulation;
+        let critical = timestep::critical_timestep(&particles, &materials, &interactions);
+        if s.dt_s > s.dt_safety * critical {
+            bail!(
+                "simulation.dt_s = {:.4e} s exceeds the stable limit {:.4e} s ({} x the critical timestep {:.4e} s); \
+                 lower dt_s or, knowingly, raise simulation.dt_safety",
+                s.dt_s,
+                s.dt_safety * critical,
+                s.dt_safety,
+                critical
+            );
+        }
+        let rmin = particles
+            .radius
+            .iter()
+            .copied()
+            .fold(f64::INFINITY, f64::min);
+        let skin = s
+            .skin_m
+            .unwrap_or(if rmin.is_finite() { 0.2 * rmin } else { 1e-3 });
+        if !(skin > 0.0) {
+            bail!("simulation.skin_m = {skin} must be positive");
+        }
+        Ok(FreeProblem {
+            world: World {
+                particles,
+                walls,
+                interactions,
+                gravity: vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?,
+                dt: s.dt_s,
+                time: 0.0,
+                steps: 0,
+                local_damping: s.local_damping,
+            },
+            broadphase: BroadPhaseKind::parse(&s.broadphase).unwrap(),
+            skin,
+            end_time: s.end_time_s,
+            output_interval: s.output_interval_s,
+        })
+    }
+}
+
+/// The free-form kind has no moving bodies.
+impl StepHook for FreeProblem {}

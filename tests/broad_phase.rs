@@ -1,0 +1,95 @@
+//! Both broad phases find the same pairs; contact history survives list rebuilds; walls go
+//! through Parry's query dispatcher.
+use sheardem::device::parts::{dispatcher, RingShape};
+use sheardem::engine::broad_phase::{BroadPhase, CellList, ParryBvh};
+use sheardem::Vec3;
+
+fn cloud(n: usize, seed: u64) -> (Vec<Vec3>, Vec<f64>) {
+    let mut x = seed | 1;
+    let mut rnd = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut pos = Vec::new();
+    let mut rad = Vec::new();
+    for _ in 0..n {
+        pos.push(Vec3::new(rnd() * 0.1, rnd() * 0.1, rnd() * 0.05));
+        rad.push(0.002 + 0.002 * rnd());
+    }
+    (pos, rad)
+}
+
+#[test]
+fn parry_bvh_and_cell_list_give_identical_pairs() {
+    let (pos, rad) = cloud(3000, 42);
+    let skin = 5e-4;
+    let mut a = ParryBvh::default();
+    let mut b = CellList::default();
+    let (mut pa, mut pb) = (Vec::new(), Vec::new());
+    a.build(&pos, &rad, skin);
+    b.build(&pos, &rad, skin);
+    a.pairs(&pos, &rad, skin, &mut pa);
+    b.pairs(&pos, &rad, skin, &mut pb);
+    assert!(pa.len() > 1000, "{}", pa.len());
+    assert_eq!(pa, pb);
+    // brute force
+    let mut brute = Vec::new();
+    for i in 0..pos.len() {
+        for j in i + 1..pos.len() {
+            if (pos[i] - pos[j]).norm() < rad[i] + rad[j] + skin {
+                brute.push((i as u32, j as u32));
+            }
+        }
+    }
+    assert_eq!(pa, brute);
+    // AABB queries agree too
+    let q = parry3d_f64::bounding_volume::Aabb::new(
+        parry3d_f64::math::Vector::new(0.02, 0.03, 0.0),
+        parry3d_f64::math::Vector::new(0.05, 0.04, 0.01),
+    );
+    let (mut qa, mut qb) = (Vec::new(), Vec::new());
+    a.query_aabb(&q, &mut qa);
+    b.query_aabb(&q, &mut qb);
+    assert!(!qa.is_empty());
+    assert_eq!(qa, qb);
+}
+
+#[test]
+fn ring_contact_through_parry_dispatcher_is_exact() {
+    use parry3d_f64::math::{Pose, Vector};
+    use parry3d_f64::query::QueryDispatcher;
+    use parry3d_f64::shape::Ball;
+    let ring = RingShape {
+        inner_radius: 0.15375,
+        outer_radius: 0.16,
+        half_height: 0.003325,
+    };
+    let d = dispatcher();
+    let r = 0.0047625;
+    // on the face: centre 1 um closer to the bore than a radius
+    let ball_pose = Pose::from_translation(Vector::new(0.15375 - r + 1e-6, 0.0, 0.0));
+    let c = d
+        .contact(
+            &Pose::IDENTITY.inv_mul(&ball_pose),
+            &ring,
+            &Ball::new(r),
+            0.0,
+        )
+        .unwrap()
+        .unwrap();
+    assert!((c.dist + 1e-6).abs() < 1e-12, "{}", c.dist);
+    assert!((c.normal1 - Vector::new(-1.0, 0.0, 0.0)).length() < 1e-12);
+    // on the upper inner edge circle, at 45 degrees in the (rho, z) plane
+    let e = 0.003325;
+    let s = (r - 2e-6) / 2f64.sqrt();
+    let ball_pose = Pose::from_translation(Vector::new(0.15375 - s, 0.0, e + s));
+    let c = d
+        .contact(&ball_pose, &ring, &Ball::new(r), 0.0)
+        .unwrap()
+        .unwrap();
+    assert!((c.dist + 2e-6).abs() < 1e-12, "{}", c.dist);
+    let n = Vector::new(-1.0, 0.0, 1.0) / 2f64.sqrt();
+    assert!((c.normal1 - n).length() < 1e-9);
+}

@@ -1,0 +1,289 @@
+//! The free-form scenario kind through the command line: Hertz impact, energy conservation,
+//! thread-count determinism, and refusal of bad input.
+use crate::common::*;
+use contact::stability::HertzImpact;
+use contact::Material;
+
+#[test]
+fn head_on_impact_matches_hertz_theory() {
+    let t = tmp();
+    let out = t.path().join("impact");
+    sheardem_ok(&[
+        "run",
+        "scenarios/verification/hertz-impact.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let contacts = read_csv(&out.join("contacts.csv"));
+    assert!(!contacts.is_empty());
+    let peak_overlap = contacts
+        .iter()
+        .map(|r| f(r, "overlap_m"))
+        .fold(0.0, f64::max);
+    let peak_force = contacts.iter().map(|r| f(r, "fn_n")).fold(0.0, f64::max);
+    let dt = 1e-8;
+    // contact lasts from the first to the last snapshot with overlap, plus one output step
+    let t0 = f(&contacts[0], "time_s");
+    let t1 = f(contacts.last().unwrap(), "time_s");
+    let duration = t1 - t0 + dt;
+
+    let steel = Material::from_shear_modulus(78.1e9, 0.28, 7830.0).unwrap();
+    let r: f64 = 0.0047625;
+    let m = 7830.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let th = HertzImpact::new(
+        m / 2.0,
+        r / 2.0,
+        Material::effective_youngs(&steel, &steel),
+        1.0,
+    );
+    let rel = |a: f64, b: f64| (a - b).abs() / b;
+    assert!(
+        rel(peak_overlap, th.peak_overlap) < 0.01,
+        "{peak_overlap} vs {}",
+        th.peak_overlap
+    );
+    assert!(
+        rel(peak_force, th.peak_force) < 0.01,
+        "{peak_force} vs {}",
+        th.peak_force
+    );
+    assert!(
+        rel(duration, th.duration) < 0.01,
+        "{duration} vs {}",
+        th.duration
+    );
+
+    // the spheres rebound with their initial speeds (elastic, frictionless)
+    let parts = read_csv(&out.join("particles.csv"));
+    let last: Vec<_> = parts.iter().rev().take(2).collect();
+    for p in last {
+        assert!((f(p, "vx_m_s").abs() - 0.5).abs() < 1e-4, "{:?}", p);
+    }
+}
+
+/// 100 spheres in a box of six frictionless planes, elastic Hertz contacts, no gravity.
+fn cloud_scenario(seed: u64, end_time: f64, threads_note: &str) -> String {
+    let mut s = format!(
+        "# {threads_note}\nkind = \"free\"\n[simulation]\ndt_s = 2e-7\nend_time_s = {end_time:e}\noutput_interval_s = {end_time:e}\n\
+         [contact]\nnormal = \"hertz\"\nfriction = 0.0\n\
+         [[materials]]\nname = \"glass\"\nyoungs_modulus_pa = 1e8\npoisson_ratio = 0.25\ndensity_kg_m3 = 2500\n"
+    );
+    let l = 0.05;
+    for (name, p, n) in [
+        ("x0", [0.0, 0.0, 0.0], [1.0, 0.0, 0.0]),
+        ("x1", [l, 0.0, 0.0], [-1.0, 0.0, 0.0]),
+        ("y0", [0.0, 0.0, 0.0], [0.0, 1.0, 0.0]),
+        ("y1", [0.0, l, 0.0], [0.0, -1.0, 0.0]),
+        ("z0", [0.0, 0.0, 0.0], [0.0, 0.0, 1.0]),
+        ("z1", [0.0, 0.0, l], [0.0, 0.0, -1.0]),
+    ] {
+        s += &format!(
+            "[[walls]]\nname = \"{name}\"\npoint_m = {p:?}\nnormal = {n:?}\nmaterial = \"glass\"\n"
+        );
+    }
+    // spheres on a jittered 5x5x4 lattice with random velocities (xorshift)
+    let mut x = seed.wrapping_mul(0x9E3779B97F4A7C15) | 1;
+    let mut rnd = move || {
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        (x >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for k in 0..100 {
+        let (i, j, m) = (k % 5, (k / 5) % 5, k / 25);
+        let r = 0.003 + 0.001 * rnd();
+        let c = [
+            0.006 + 0.0095 * i as f64 + 0.0005 * rnd(),
+            0.006 + 0.0095 * j as f64 + 0.0005 * rnd(),
+            0.006 + 0.0125 * m as f64 + 0.0005 * rnd(),
+        ];
+        let v = [rnd() - 0.5, rnd() - 0.5, rnd() - 0.5];
+        s += &format!(
+            "[[spheres]]\nposition_m = [{:e}, {:e}, {:e}]\nradius_m = {r:e}\nmaterial = \"glass\"\nvelocity_m_s = [{:e}, {:e}, {:e}]\n",
+            c[0], c[1], c[2], v[0], v[1], v[2]
+        );
+    }
+    s
+}
+
+#[test]
+fn elastic_frictionless_cloud_conserves_energy_over_1e5_steps() {
+    let t = tmp();
+    let sc = write(t.path(), "cloud.toml", &cloud_scenario(7, 0.02, "energy"));
+    let out = t.path().join("out");
+    let json = sheardem_ok(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "--set",
+        "simulation.output_interval_s=1e-3",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["steps"].as_u64(), Some(100_000));
+    let (e0, e1) = (
+        v["energy_initial_j"].as_f64().unwrap(),
+        v["energy_final_j"].as_f64().unwrap(),
+    );
+    let drift = (e1 - e0).abs() / e0;
+    // measured: 2.6e-8 relative drift over 1e5 steps (velocity Verlet is symplectic); the
+    // bound leaves room for rounding while a first-order integrator drifts by percent
+    assert!(drift < 1e-6, "relative energy drift {drift:e}");
+    // the spheres did collide: sphere-sphere and sphere-wall contacts in many snapshots
+    let contacts = read_csv(&out.join("contacts.csv"));
+    let mut times: Vec<String> = contacts
+        .iter()
+        .filter(|r| !r["j"].starts_with("wall:"))
+        .map(|r| r["time_s"].clone())
+        .collect();
+    times.dedup();
+    assert!(
+        times.len() >= 5,
+        "sphere contacts in only {} snapshots",
+        times.len()
+    );
+    assert!(contacts.iter().any(|r| r["j"].starts_with("wall:")));
+}
+
+#[test]
+fn outputs_are_identical_for_one_and_two_threads_and_both_broad_phases() {
+    let t = tmp();
+    let sc = write(
+        t.path(),
+        "cloud.toml",
+        &cloud_scenario(11, 0.004, "determinism"),
+    );
+    let mut outputs = Vec::new();
+    for (threads, bp) in [("1", "parry"), ("2", "parry"), ("2", "cells")] {
+        let out = t.path().join(format!("out-{threads}-{bp}"));
+        sheardem_ok(&[
+            "run",
+            sc.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--threads",
+            threads,
+            "--set",
+            &format!("simulation.broadphase={bp}"),
+            "--set",
+            "simulation.output_interval_s=1e-4",
+        ]);
+        outputs.push((
+            std::fs::read(out.join("particles.csv")).unwrap(),
+            std::fs::read(out.join("contacts.csv")).unwrap(),
+        ));
+    }
+    assert!(outputs[0].1.len() > 100, "the test needs contacts");
+    assert!(outputs[0] == outputs[1], "1 and 2 threads differ");
+    assert!(outputs[1] == outputs[2], "parry and cells differ");
+}
+
+fn expect_error(args: &[&str], needle: &str) {
+    let o = sheardem(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(needle),
+        "{args:?}: message should name `{needle}`:\n{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_is_refused_with_the_culprit_named() {
+    let t = tmp();
+    let good =
+        std::fs::read_to_string(root().join("scenarios/verification/hertz-impact.toml")).unwrap();
+    let cases = [
+        (
+            "syntax.toml",
+            good.replace("dt_s = 1e-8", "dt_s = = 1e-8"),
+            "invalid TOML",
+        ),
+        (
+            "unknown.toml",
+            good.replace("dt_s = 1e-8", "dt_s = 1e-8\ntimestep = 3"),
+            "timestep",
+        ),
+        (
+            "radius.toml",
+            good.replacen("radius_m = 0.0047625", "radius_m = -0.001", 1),
+            "radius_m",
+        ),
+        (
+            "nu.toml",
+            good.replace("poisson_ratio = 0.28", "poisson_ratio = 0.5"),
+            "poisson_ratio",
+        ),
+        (
+            "dt.toml",
+            good.replace("dt_s = 1e-8", "dt_s = 1e-5"),
+            "critical timestep",
+        ),
+        (
+            "material.toml",
+            good.replacen("material = \"steel\"", "material = \"brass\"", 1),
+            "brass",
+        ),
+        (
+            "friction.toml",
+            good.replace("friction = 0.0", "friction = -0.2"),
+            "friction",
+        ),
+        (
+            "type.toml",
+            good.replace("dt_s = 1e-8", "dt_s = \"fast\""),
+            "dt_s",
+        ),
+        (
+            "kind.toml",
+            good.replace("kind = \"free\"", "kind = \"wobbly\""),
+            "wobbly",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = write(t.path(), name, &text);
+        let out = t.path().join(format!("out-{name}"));
+        expect_error(
+            &["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()],
+            needle,
+        );
+        assert!(
+            !out.join("particles.csv").exists(),
+            "{name} left output behind"
+        );
+    }
+    // --set with an unknown key
+    let out = t.path().join("out-set");
+    expect_error(
+        &[
+            "run",
+            "scenarios/verification/hertz-impact.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "simulation.bogus=1",
+        ],
+        "bogus",
+    );
+}
+
+#[test]
+fn existing_output_is_not_overwritten_without_force() {
+    let t = tmp();
+    let out = t.path().join("o");
+    std::fs::create_dir_all(&out).unwrap();
+    std::fs::write(out.join("keep.txt"), "x").unwrap();
+    let args = [
+        "run",
+        "scenarios/verification/hertz-impact.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    expect_error(&args, "--force");
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    sheardem_ok(&forced);
+    assert!(out.join("contacts.csv").exists());
+}

@@ -1,0 +1,6 @@
+//! Integration tests of the sheardem crate and binary, one module per subject.
+mod common;
+
+mod broad_phase;
+mod free_form;
+mod ringpack;

@@ -140,7 +140,8 @@ pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
 
 /// Run the benchmark: load, prime (untimed), time `steps` steps.
 pub fn ringpack(path: &Path, steps: u64, kind: BroadPhaseKind, skin: f64) -> Result<BenchReport> {
-    let spheres = read_xyzr(path)?;
+    let mut spheres = read_xyzr(path)?;
+    crate::engine::particles::sort_spatially(&mut spheres, |s| s.0, 0.0096);
     let mut world = ringpack_world(&spheres)?;
     let mut engine = Engine::new(kind, skin);
     engine.prime(&mut world);

@@ -77,7 +77,16 @@ enum Command {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    match run(cli) {
+    // The whole command runs inside the worker pool, so that each parallel section of a step
+    // starts on a worker instead of being handed over from the main thread.
+    let threads = match &cli.command {
+        Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
+    };
+    let result = match pool(threads) {
+        Ok(pool) => pool.install(|| run(cli)),
+        Err(e) => Err(e),
+    };
+    match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
@@ -86,17 +95,15 @@ fn main() -> ExitCode {
     }
 }
 
-fn threads(n: Option<usize>) -> Result<()> {
+fn pool(n: Option<usize>) -> Result<rayon::ThreadPool> {
+    let mut b = rayon::ThreadPoolBuilder::new();
     if let Some(n) = n {
         if n == 0 {
             bail!("--threads must be at least 1");
         }
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build_global()
-            .context("cannot set up the thread pool")?;
+        b = b.num_threads(n);
     }
-    Ok(())
+    b.build().context("cannot set up the thread pool")
 }
 
 fn default_out(scenario: &Path) -> PathBuf {
@@ -114,12 +121,11 @@ fn run(cli: Cli) -> Result<()> {
             out,
             set,
             seed: _,
-            threads: t,
+            threads: _,
             resume,
             force,
             json,
         } => {
-            threads(t)?;
             let sc = scenario::load(&path, &set)?;
             let dir = out.unwrap_or_else(|| default_out(&path));
             match sc {
@@ -153,7 +159,7 @@ fn run(cli: Cli) -> Result<()> {
             input,
             steps,
             broadphase,
-            threads: t,
+            threads: _,
             skin,
             json,
         } => {
@@ -162,7 +168,6 @@ fn run(cli: Cli) -> Result<()> {
             }
             let kind = BroadPhaseKind::parse(&broadphase)
                 .with_context(|| format!("--broadphase {broadphase}: expected parry or cells"))?;
-            threads(t)?;
             let r = sheardem::bench::ringpack(&input, steps, kind, skin)?;
             if json {
                 println!("{}", serde_json::to_string(&r)?);

@@ -58,3 +58,28 @@ impl Particles {
         self.radius.iter().copied().fold(0.0, f64::max)
     }
 }
+
+/// Order items along a Morton (Z-order) curve of cells of size `cell`, so that neighbours in
+/// space are near each other in memory. Generators call this before numbering particles.
+pub fn sort_spatially<T>(items: &mut [T], pos: impl Fn(&T) -> Vec3, cell: f64) {
+    if items.is_empty() {
+        return;
+    }
+    let mut lo = pos(&items[0]);
+    for it in items.iter() {
+        lo = lo.inf(&pos(it));
+    }
+    let spread = |mut v: u64| {
+        v &= 0x1f_ffff;
+        v = (v | v << 32) & 0x1f00000000ffff;
+        v = (v | v << 16) & 0x1f0000ff0000ff;
+        v = (v | v << 8) & 0x100f00f00f00f00f;
+        v = (v | v << 4) & 0x10c30c30c30c30c3;
+        (v | v << 2) & 0x1249249249249249
+    };
+    let key = |x: &Vec3| {
+        let c = (x - lo) / cell;
+        spread(c.x as u64) | spread(c.y as u64) << 1 | spread(c.z as u64) << 2
+    };
+    items.sort_by_cached_key(|it| key(&pos(it)));
+}

@@ -2,5 +2,6 @@
 mod common;
 
 mod broad_phase;
+mod device;
 mod free_form;
 mod ringpack;

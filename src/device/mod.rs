@@ -1,6 +1,63 @@
-//! The device: a library of rigid parts (planes, caps, rings) that the engine sees as walls.
+//! The device: a library of rigid parts and the kinematic bodies that carry them.
 //!
-//! Parts are Parry shapes; [`parts::dispatcher`] is the query dispatcher that gives overlap and
-//! normal for a sphere against any of them.
+//! - [`parts`]: Parry shapes (plane, cap disc, ring, box wall) and the query dispatcher that
+//!   gives overlap and normal for a sphere against any of them;
+//! - [`body`]: kinematic bodies with a drive per axis (fixed, velocity, equation of motion,
+//!   servo); they move the walls;
+//! - [`servo`]: PFC and PID servo laws;
+//! - [`stacked_ring`]: the NGI-type stacked-ring simple shear device (seed section 3);
+//! - [`shear_box`]: a Cambridge-type simple shear box with rigid walls, built from the same
+//!   parts.
 
+pub mod body;
 pub mod parts;
+pub mod servo;
+pub mod shear_box;
+pub mod stacked_ring;
+
+pub use body::{Bodies, Body, BodyId, Drive};
+pub use servo::{Servo, ServoLaw};
+
+use crate::engine::WallSet;
+
+/// A built device: its walls (for the engine), its bodies (which move them), and the roles
+/// the protocol needs.
+#[derive(Clone)]
+pub struct Device {
+    /// Walls, in the order the engine's interaction table expects.
+    pub walls: WallSet,
+    /// Kinematic bodies.
+    pub bodies: Bodies,
+    /// Body of the bottom cap (pushed in x during shear).
+    pub bottom_cap: BodyId,
+    /// Body of the top cap (servo in z during consolidation; fixed in x).
+    pub top_cap: BodyId,
+    /// Lateral confinement bodies (free rings, or box walls), bottom to top.
+    pub lateral: Vec<BodyId>,
+    /// Cross-section area (m^2).
+    pub area_m2: f64,
+    /// Inner radius, or half the box width (m).
+    pub half_width_m: f64,
+    /// Height available to the specimen at generation (m).
+    pub height_m: f64,
+    /// Bodies that move in x at a fixed fraction of the bottom cap's shear velocity (the
+    /// shear box's end walls); empty for the stacked rings, which move by themselves.
+    pub shear_followers: Vec<(BodyId, f64)>,
+}
+
+impl Device {
+    /// Which walls are caps (true) or lateral parts (false), in wall order.
+    pub fn cap_walls(&self) -> Vec<bool> {
+        let caps = [self.bottom_cap, self.top_cap];
+        let mut is_cap = vec![false; self.walls.len()];
+        for b in caps {
+            for w in &self.bodies.bodies[b].walls {
+                let name = &self.walls.get(*w).name;
+                if name.ends_with("_cap") {
+                    is_cap[w.0 as usize] = true;
+                }
+            }
+        }
+        is_cap
+    }
+}

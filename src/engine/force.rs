@@ -18,6 +18,9 @@ use rayon::prelude::*;
 
 const MIN_LEN: usize = 512;
 
+/// A wall contact point closer than this to an adjacent wall's solid is covered by it (m).
+pub const SEAM_TOLERANCE: f64 = 1e-9;
+
 /// Evaluate every particle-particle slot.
 pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt: f64) {
     let (pi, pj) = (&nb.pi, &nb.pj);
@@ -109,7 +112,16 @@ pub fn wall_forces(
                 *out = SlotForce::default();
                 return;
             };
-            if contact.dist >= 0.0 {
+            let covered = || {
+                let pw = wall.pose.transform_point(contact.point1);
+                let pw = Vec3::new(pw.x, pw.y, pw.z);
+                let nw = wall.pose.rotation * contact.normal1;
+                let nw = Vec3::new(nw.x, nw.y, nw.z);
+                wall.adjacent
+                    .iter()
+                    .any(|a| walls.get(*a).covers(&pw, &nw, SEAM_TOLERANCE, a.0 < w))
+            };
+            if contact.dist >= 0.0 || (!wall.adjacent.is_empty() && covered()) {
                 *h = History::default();
                 *out = SlotForce::default();
                 return;

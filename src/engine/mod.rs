@@ -25,6 +25,7 @@ pub mod walls;
 
 pub use broad_phase::{BroadPhase, BroadPhaseKind};
 pub use interactions::Interactions;
+pub use neighbours::Neighbours;
 pub use particles::Particles;
 pub use step::{Engine, StepError, StepHook, World};
 pub use walls::{Wall, WallId, WallSet};

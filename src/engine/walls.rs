@@ -35,6 +35,11 @@ pub struct Wall {
     pub stiffness: f64,
     /// Number of particles touching it.
     pub contacts: u32,
+    /// Walls that meet this one along a seam (stacked rings, a cap inside a ring). A contact
+    /// whose point on this wall lies inside an adjacent wall is covered by that wall and is
+    /// not counted: a sphere at the seam of two flush rings touches one continuous bore. A
+    /// point exactly on both surfaces belongs to the wall with the lower id.
+    pub adjacent: Vec<WallId>,
 }
 
 impl Wall {
@@ -51,6 +56,7 @@ impl Wall {
             moment: Vec3::zeros(),
             stiffness: 0.0,
             contacts: 0,
+            adjacent: Vec::new(),
         }
     }
 
@@ -64,6 +70,21 @@ impl Wall {
     #[inline]
     pub fn velocity_at(&self, p: &Vec3) -> Vec3 {
         self.velocity + self.angular_velocity.cross(&(p - self.origin()))
+    }
+
+    /// Whether a contact point `p` of another wall, whose outward normal there is `n`, is
+    /// covered by this wall: the point just outside the other wall (`p + tol n`) lies in this
+    /// wall's solid, or `p` is on this wall's surface (within `tol`) and `owns_seam` gives the
+    /// shared seam to this wall.
+    pub fn covers(&self, p: &Vec3, n: &Vec3, tol: f64, owns_seam: bool) -> bool {
+        let v = |x: Vec3| {
+            self.pose
+                .inverse_transform_point(parry3d_f64::math::Vector::new(x.x, x.y, x.z))
+        };
+        if self.shape.contains_local_point(v(p + n * tol)) {
+            return true;
+        }
+        owns_seam && self.shape.distance_to_local_point(v(*p), false).abs() <= tol
     }
 
     /// Move the wall frame by `d` (m).

@@ -2,12 +2,15 @@
 //!
 //! - a plane is Parry's `HalfSpace` (the free-form scenario's walls, box walls);
 //! - a ring is [`RingShape`], a hollow cylinder band, a custom Parry shape;
-//! - caps are discs of the inner diameter, also Parry shapes.
+//! - a cap is [`DiscShape`], a solid disc of the inner diameter;
+//! - box walls are Parry's `Cuboid`.
 //!
 //! The engine always queries with the part first and the ball second: Parry 0.31 gets
 //! `HalfSpace` contacts wrong the other way round.
+mod disc;
 mod ring;
 
+pub use disc::DiscShape;
 pub use ring::RingShape;
 
 use parry3d_f64::math::{Pose, Real, Vector};
@@ -32,10 +35,16 @@ pub fn dispatcher() -> PartDispatcher {
 pub struct DeviceDispatcher;
 
 impl DeviceDispatcher {
-    fn ball_ring(pos12: &Pose, ring: &RingShape, ball: &Ball, prediction: Real) -> Option<Contact> {
-        // pos12: ball pose in the ring frame
+    /// Contact of a ball (pose `pos12` in the part's frame) with a part whose
+    /// `ball_contact_local` gives (closest point, normal towards the ball, gap).
+    fn ball_part(
+        pos12: &Pose,
+        ball: &Ball,
+        prediction: Real,
+        local: impl Fn(Vector, Real) -> (Vector, Vector, Real),
+    ) -> Option<Contact> {
         let c = pos12.translation;
-        let (p, n, dist) = ring.ball_contact_local(c, ball.radius);
+        let (p, n, dist) = local(c, ball.radius);
         if dist > prediction {
             return None;
         }
@@ -52,13 +61,23 @@ impl QueryDispatcher for DeviceDispatcher {
         g2: &dyn Shape,
         prediction: Real,
     ) -> Result<Option<Contact>, Unsupported> {
-        if let (Some(r), Some(b)) = (g1.as_shape::<RingShape>(), g2.as_shape::<Ball>()) {
-            return Ok(Self::ball_ring(pos12, r, b, prediction));
-        }
-        if let (Some(b), Some(r)) = (g1.as_shape::<Ball>(), g2.as_shape::<RingShape>()) {
-            return Ok(Self::ball_ring(&pos12.inverse(), r, b, prediction).map(|c| c.flipped()));
-        }
-        Err(Unsupported)
+        let (part, ball, pos, flipped) = match (g1.as_shape::<Ball>(), g2.as_shape::<Ball>()) {
+            (None, Some(b)) => (g1, b, *pos12, false),
+            (Some(b), None) => (g2, b, pos12.inverse(), true),
+            _ => return Err(Unsupported),
+        };
+        let c = if let Some(r) = part.as_shape::<RingShape>() {
+            Self::ball_part(&pos, ball, prediction, |c, rad| {
+                r.ball_contact_local(c, rad)
+            })
+        } else if let Some(d) = part.as_shape::<DiscShape>() {
+            Self::ball_part(&pos, ball, prediction, |c, rad| {
+                d.ball_contact_local(c, rad)
+            })
+        } else {
+            return Err(Unsupported);
+        };
+        Ok(if flipped { c.map(|c| c.flipped()) } else { c })
     }
     fn intersection_test(
         &self,

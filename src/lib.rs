@@ -21,6 +21,7 @@ pub mod engine;
 pub mod output;
 pub mod protocol;
 pub mod scenario;
+pub mod specimen;
 
 /// Three-vector of f64, the type of every position, velocity and force.
 pub type Vec3 = nalgebra::Vector3<f64>;

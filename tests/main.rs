@@ -5,3 +5,4 @@ mod broad_phase;
 mod device;
 mod free_form;
 mod ringpack;
+mod specimen;

@@ -1,0 +1,101 @@
+//! Specimen generators and the synthetic TST table.
+use crate::common::root;
+use sheardem::specimen::{placement, tst, Grain};
+
+fn gravel() -> tst::EquivalentSpheres {
+    let table = tst::read(&root().join("scenarios/gravel/tst-synthetic.csv")).unwrap();
+    assert_eq!(table.len(), 25_500);
+    tst::equivalent_spheres(&table, 14.0, 2.65, 0.0037, 0.3).unwrap()
+}
+
+#[test]
+fn synthetic_tst_table_honours_the_published_facts() {
+    let s = gravel();
+    let n = s.grains.len();
+    assert_eq!(n, 21_978, "spheres of at least 3.7 mm");
+    assert!(s.dropped_volume_share < 0.01, "{}", s.dropped_volume_share);
+    // D50 by mass
+    let mut d: Vec<(f64, f64)> = s
+        .grains
+        .iter()
+        .map(|g| (2.0 * g.radius, g.radius.powi(3)))
+        .collect();
+    d.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = d.iter().map(|x| x.1).sum();
+    let mut acc = 0.0;
+    let d50 = d.iter().find(|x| {
+        acc += x.1;
+        acc >= 0.5 * total
+    });
+    let d50 = d50.unwrap().0;
+    assert!((d50 - 0.0095).abs() < 0.0004, "D50 {d50}");
+    // mode of mu_r (bins of 0.005)
+    let mut hist = [0usize; 60];
+    for g in &s.grains {
+        hist[((g.mu_r / 0.005) as usize).min(59)] += 1;
+    }
+    let mode = (0..60).max_by_key(|&k| hist[k]).unwrap() as f64 * 0.005 + 0.0025;
+    assert!((mode - 0.105).abs() <= 0.0051, "mode {mode}");
+    let below: Vec<&Grain> = s.grains.iter().filter(|g| g.mu_r < 0.09).collect();
+    let by_number = below.len() as f64 / n as f64;
+    let vol = |g: &Grain| g.radius.powi(3);
+    let by_volume =
+        below.iter().map(|g| vol(g)).sum::<f64>() / s.grains.iter().map(vol).sum::<f64>();
+    assert!((by_number - 0.17).abs() < 0.01, "by number {by_number}");
+    assert!((by_volume - 0.20).abs() < 0.015, "by volume {by_volume}");
+}
+
+#[test]
+fn bad_tst_rows_are_reported_by_line() {
+    let bad = "d1_mm,d2_mm,aspect_ratio,sphericity\n10,8,1.25,0.7\n10,x,1.2,0.6\n";
+    let e = tst::parse(bad).unwrap_err().to_string();
+    assert!(e.contains("line 3") && e.contains("d2_mm"), "{e}");
+    let e = tst::parse("d1_mm,d2_mm,sphericity\n1,1,0.5\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("aspect_ratio"), "{e}");
+    let e = tst::parse("d1_mm,d2_mm,aspect_ratio,sphericity\n10,8,1.25,1.7\n")
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("sphericity") && e.contains("line 2"), "{e}");
+    assert!(tst::parse("").is_err());
+    assert!(tst::parse("d1_mm,d2_mm,aspect_ratio,sphericity\n").is_err());
+}
+
+#[test]
+fn placement_has_no_overlaps_and_stays_inside() {
+    let grains = vec![
+        Grain {
+            radius: 0.004,
+            mu_r: 0.0
+        };
+        500
+    ];
+    let region = placement::Region::Cylinder {
+        radius: 0.05,
+        z0: 0.0,
+        z1: 0.06,
+    };
+    let f = 0.6;
+    let pos = placement::place(&grains, f, region, 3).unwrap();
+    for i in 0..pos.len() {
+        let p = pos[i];
+        assert!((p.x * p.x + p.y * p.y).sqrt() + 0.004 * f <= 0.05 + 1e-12);
+        assert!(p.z >= 0.004 * f && p.z <= 0.06 - 0.004 * f);
+        for j in i + 1..pos.len() {
+            assert!((pos[j] - p).norm() >= 2.0 * 0.004 * f);
+        }
+    }
+    // too many spheres: a clear error, no hang
+    let many = vec![
+        Grain {
+            radius: 0.004,
+            mu_r: 0.0
+        };
+        5000
+    ];
+    let e = placement::place(&many, 1.0, region, 3)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("cannot place"), "{e}");
+}

@@ -82,8 +82,8 @@ fn placement_has_no_overlaps_and_stays_inside() {
         let p = pos[i];
         assert!((p.x * p.x + p.y * p.y).sqrt() + 0.004 * f <= 0.05 + 1e-12);
         assert!(p.z >= 0.004 * f && p.z <= 0.06 - 0.004 * f);
-        for j in i + 1..pos.len() {
-            assert!((pos[j] - p).norm() >= 2.0 * 0.004 * f);
+        for q in &pos[i + 1..] {
+            assert!((q - p).norm() >= 2.0 * 0.004 * f);
         }
     }
     // too many spheres: a clear error, no hang

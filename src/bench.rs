@@ -135,6 +135,7 @@ pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
         time: 0.0,
         steps: 0,
         local_damping: 0.0,
+        glue_velocity: Vec::new(),
     })
 }
 

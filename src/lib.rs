@@ -17,7 +17,9 @@
 
 pub mod bench;
 pub mod device;
+pub mod effects;
 pub mod engine;
+pub mod measure;
 pub mod output;
 pub mod protocol;
 pub mod scenario;

@@ -47,6 +47,18 @@ enum Command {
         /// Print one JSON object instead of the summary.
         #[arg(long)]
         json: bool,
+        /// No progress lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// List the catalogue of physical effects: parameters, units, defaults, ranges, physics
+    /// and signature in the measurements.
+    ///
+    /// Example: sheardem effects --json
+    Effects {
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
     },
     /// Time N steps from a given packing (CONTRACT.md "Benchmark").
     ///
@@ -81,6 +93,7 @@ fn main() -> ExitCode {
     // starts on a worker instead of being handed over from the main thread.
     let threads = match &cli.command {
         Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
+        Command::Effects { .. } => Some(1),
     };
     let result = match pool(threads) {
         Ok(pool) => pool.install(|| run(cli)),
@@ -120,15 +133,37 @@ fn run(cli: Cli) -> Result<()> {
             scenario: path,
             out,
             set,
-            seed: _,
+            seed,
             threads: _,
             resume,
             force,
             json,
+            quiet,
         } => {
             let sc = scenario::load(&path, &set)?;
             let dir = out.unwrap_or_else(|| default_out(&path));
             match sc {
+                Scenario::Shear(mut s) => {
+                    if resume {
+                        bail!("--resume: this build writes no checkpoints yet; run the scenario again");
+                    }
+                    let effects = sheardem::protocol::shear_test::prepare_scenario(&mut s)?;
+                    sheardem::output::prepare_dir(&dir, force)?;
+                    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+                    let run = sheardem::protocol::shear_test::ShearRun {
+                        scenario: *s,
+                        scenario_dir: &scenario_dir,
+                        out: &dir,
+                        seed,
+                        progress: sheardem::protocol::progress::Progress::new(quiet || json),
+                    };
+                    let summary = sheardem::protocol::shear_test::run(run, effects)?;
+                    if json {
+                        println!("{}", serde_json::to_string(&summary)?);
+                    } else {
+                        print_shear_summary(&path, &dir, &summary);
+                    }
+                }
                 Scenario::Free(s) => {
                     if resume {
                         bail!("--resume: free-form scenarios are short and write no checkpoints; run them again");
@@ -150,6 +185,43 @@ fn run(cli: Cli) -> Result<()> {
                             dir.display()
                         );
                     }
+                }
+            }
+            Ok(())
+        }
+        Command::Effects { json } => {
+            let c = sheardem::effects::builtin();
+            let infos: Vec<_> = c.infos().collect();
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string(&serde_json::json!({ "effects": infos }))?
+                );
+            } else {
+                for i in infos {
+                    println!(
+                        "{}{}",
+                        i.name,
+                        if i.shear_only {
+                            " (acts during shear)"
+                        } else {
+                            ""
+                        }
+                    );
+                    if i.params.is_empty() {
+                        println!("  switch: [effects.{}] enabled = true", i.name);
+                    }
+                    for p in &i.params {
+                        let d = p
+                            .default
+                            .map_or("the scenario's value".to_string(), |d| format!("{d}"));
+                        println!(
+                            "  {} [{}]: default {d}, range {} to {}",
+                            p.name, p.unit, p.min, p.max
+                        );
+                    }
+                    println!("  physics: {}", i.physics);
+                    println!("  signature: {}\n", i.signature);
                 }
             }
             Ok(())
@@ -194,4 +266,41 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
     }
+}
+
+fn print_shear_summary(path: &Path, dir: &Path, s: &sheardem::protocol::shear_test::ShearSummary) {
+    println!("{}: {}", path.display(), s.title);
+    println!(
+        "  {} spheres; consolidated to {:.1} kPa, e = {:.4}{}, H = {:.2} mm (preparation friction {:.3}, {} tries)",
+        s.particles,
+        s.sigma_v0_kpa,
+        s.void_ratio_consolidated,
+        s.void_ratio_target.map_or(String::new(), |t| format!(" (target {t:.3})")),
+        s.height_m * 1e3,
+        s.preparation_friction,
+        s.preparation_tries
+    );
+    println!(
+        "  shear stopped at {:.2} % strain ({}); peak tau {:.1} kPa{}",
+        s.gamma_final_pct,
+        s.stopped_because,
+        s.tau_peak_kpa,
+        s.cycles_to_liquefaction
+            .map_or(String::new(), |c| format!("; liquefied in cycle {c}"))
+    );
+    println!(
+        "  quasi-static: unbalanced ratio {:.2e}, inertial number {:.2e}, top/bottom tau difference {:.1} %",
+        s.unbalanced_ratio_mean,
+        s.inertial_number,
+        100.0 * s.top_bottom_difference
+    );
+    for w in &s.warnings {
+        println!("  warning: {w}");
+    }
+    println!(
+        "  {} steps in {:.1} s; outputs in {}",
+        s.steps,
+        s.wall_s,
+        dir.display()
+    );
 }

@@ -51,6 +51,7 @@ fn world(dev: &Device, spheres: &[(Vec3, Vec3)], friction: f64, gravity: bool) -
         time: 0.0,
         steps: 0,
         local_damping: 0.0,
+        glue_velocity: Vec::new(),
     }
 }
 

@@ -81,6 +81,12 @@ impl ContactModel {
         }
     }
 
+    /// The tangential law's friction coefficient.
+    pub fn tangential_friction(&self) -> f64 {
+        use crate::tangential::TangentialLaw;
+        self.tangential.friction()
+    }
+
     /// Elastic energy of the normal spring at `overlap` (J).
     pub fn normal_energy(&self, overlap: f64, radius_eff: f64) -> f64 {
         self.normal.energy(overlap, radius_eff)

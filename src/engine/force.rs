@@ -28,14 +28,27 @@ pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt:
         .par_iter_mut()
         .zip(nb.pair_force.par_iter_mut())
         .enumerate()
-        .with_min_len(MIN_LEN)
+        .with_min_len(super::grain(nb.pi.len(), MIN_LEN))
         .for_each(|(s, (h, out))| {
             let (i, j) = (pi[s] as usize, pj[s] as usize);
-            *out = pair_force(p, inter, i, j, dt, h);
+            pair_force(p, inter, i, j, dt, h, out);
         });
 }
 
+/// Clear a slot that is not in contact. Most such slots were already clear: test before
+/// writing, so that they cost a read instead of a write of the whole slot.
 #[inline]
+fn clear(h: &mut History, out: &mut SlotForce) {
+    if out.overlap != 0.0 {
+        *out = SlotForce::default();
+    }
+    if h.ft != Vec3::zeros() || h.mr != Vec3::zeros() {
+        *h = History::default();
+    }
+}
+
+#[inline]
+#[allow(clippy::too_many_arguments)]
 fn pair_force(
     p: &Particles,
     inter: &Interactions,
@@ -43,14 +56,15 @@ fn pair_force(
     j: usize,
     dt: f64,
     h: &mut History,
-) -> SlotForce {
+    out: &mut SlotForce,
+) {
     let d = p.pos[j] - p.pos[i];
     let (ri, rj) = (p.radius[i], p.radius[j]);
     let rs = ri + rj;
     let dist2 = d.norm_squared();
     if dist2 >= rs * rs {
-        *h = History::default();
-        return SlotForce::default();
+        clear(h, out);
+        return;
     }
     let dist = dist2.sqrt();
     let n = d / dist;
@@ -72,15 +86,15 @@ fn pair_force(
         .pair(p.material[i], p.material[j])
         .evaluate(&kin, dt, h);
     let nxt = n.cross(&c.tangential);
-    SlotForce {
+    *out = SlotForce {
         force: c.force,
         torque_1: nxt * li + c.rolling_moment,
         torque_2: nxt * lj - c.rolling_moment,
         overlap,
         normal: c.normal,
-        tangential: c.tangential.norm(),
+        tangential_sq: c.tangential.norm_squared(),
         stiffness: c.stiffness,
-    }
+    };
 }
 
 /// Evaluate every particle-wall slot through Parry's contact query.
@@ -97,7 +111,7 @@ pub fn wall_forces(
         .par_iter_mut()
         .zip(nb.wall_force.par_iter_mut())
         .enumerate()
-        .with_min_len(MIN_LEN / 4)
+        .with_min_len(super::grain(4 * nb.wp.len(), MIN_LEN / 4))
         .for_each(|(s, (h, out))| {
             let (i, w) = (wp[s] as usize, ww[s]);
             let wall = &walls.walls[w as usize];
@@ -108,8 +122,7 @@ pub fn wall_forces(
                 .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
             let hit = disp.contact(&pos12, wall.shape.as_ref(), &Ball::new(r), 0.0);
             let Ok(Some(contact)) = hit else {
-                *h = History::default();
-                *out = SlotForce::default();
+                clear(h, out);
                 return;
             };
             let covered = || {
@@ -122,8 +135,7 @@ pub fn wall_forces(
                     .any(|a| walls.get(*a).covers(&pw, &nw, SEAM_TOLERANCE, a.0 < w))
             };
             if contact.dist >= 0.0 || (!wall.adjacent.is_empty() && covered()) {
-                *h = History::default();
-                *out = SlotForce::default();
+                clear(h, out);
                 return;
             }
             // normal from the particle (body 1) towards the wall (body 2), in the world frame
@@ -150,7 +162,7 @@ pub fn wall_forces(
                 torque_2: (cp - wall.origin()).cross(&(-c.force)) - c.rolling_moment,
                 overlap,
                 normal: c.normal,
-                tangential: c.tangential.norm(),
+                tangential_sq: c.tangential.norm_squared(),
                 stiffness: c.stiffness,
             };
         });
@@ -170,7 +182,7 @@ pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: 
         .par_iter_mut()
         .zip(torque.par_iter_mut())
         .enumerate()
-        .with_min_len(MIN_LEN)
+        .with_min_len(super::grain(nb.i_start.len(), MIN_LEN))
         .for_each(|(i, (f, t))| {
             let mut fs = Vec3::zeros();
             let mut ts = Vec3::zeros();
@@ -205,6 +217,7 @@ pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours) {
         w.force = Vec3::zeros();
         w.moment = Vec3::zeros();
         w.stiffness = 0.0;
+        w.normal_sum = 0.0;
         w.contacts = 0;
     }
     for (s, o) in nb.wall_force.iter().enumerate() {
@@ -213,6 +226,7 @@ pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours) {
             w.force -= o.force;
             w.moment += o.torque_2;
             w.stiffness += o.stiffness;
+            w.normal_sum += o.normal;
             w.contacts += 1;
         }
     }

@@ -4,10 +4,12 @@
 //! `t + dt`, then `v(t + dt) = v(t + dt/2) + F(t + dt) dt / 2m`; the same for spins with the
 //! moment and the moment of inertia. Spheres need no orientation.
 use super::particles::Particles;
+use crate::Vec3;
 use rayon::prelude::*;
 
-/// Half a velocity update: `v += F dt/2 / m`, `w += M dt/2 / I`.
-pub fn half_kick(p: &mut Particles, dt: f64) {
+/// Half a velocity update: `v += F dt/2 / m`, `w += M dt/2 / I`; glued particles take their
+/// group's x and y velocity, spin-locked ones keep zero spin.
+pub fn half_kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
     let h = 0.5 * dt;
     let Particles {
         vel,
@@ -16,23 +18,35 @@ pub fn half_kick(p: &mut Particles, dt: f64) {
         torque,
         mass,
         inertia,
+        glue,
+        spin_lock,
         ..
     } = p;
+    let n = vel.len();
     vel.par_iter_mut()
         .zip(omega.par_iter_mut())
         .enumerate()
-        .with_min_len(1024)
+        .with_min_len(super::grain(n, 1024))
         .for_each(|(i, (v, w))| {
             *v += force[i] * (h / mass[i]);
             *w += torque[i] * (h / inertia[i]);
+            if glue[i] > 0 {
+                let g = glue_velocity[glue[i] as usize - 1];
+                v.x = g.x;
+                v.y = g.y;
+            }
+            if spin_lock[i] {
+                *w = Vec3::zeros();
+            }
         });
 }
 
 /// Position update with the half-step velocity: `x += v dt`.
 pub fn drift(p: &mut Particles, dt: f64) {
     let Particles { pos, vel, .. } = p;
+    let n = pos.len();
     pos.par_iter_mut()
         .zip(vel.par_iter())
-        .with_min_len(1024)
+        .with_min_len(super::grain(n, 1024))
         .for_each(|(x, v)| *x += v * dt);
 }

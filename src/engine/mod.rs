@@ -29,3 +29,18 @@ pub use neighbours::Neighbours;
 pub use particles::Particles;
 pub use step::{Engine, StepError, StepHook, World};
 pub use walls::{Wall, WallId, WallSet};
+
+/// Smallest piece of a per-step loop worth handing to another thread. A loop over fewer items
+/// than [`SERIAL_BELOW`] runs on the calling thread alone: waking workers costs more than it
+/// saves. The result is the same either way (every sum has a fixed order).
+#[inline]
+pub(crate) fn grain(len: usize, piece: usize) -> usize {
+    if len < SERIAL_BELOW {
+        len.max(1)
+    } else {
+        piece
+    }
+}
+
+/// Loops shorter than this run serially (see [`grain`]).
+pub const SERIAL_BELOW: usize = 6000;

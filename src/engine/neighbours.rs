@@ -29,10 +29,17 @@ pub struct SlotForce {
     pub overlap: f64,
     /// Normal force magnitude (N).
     pub normal: f64,
-    /// Tangential force magnitude (N).
-    pub tangential: f64,
+    /// Squared tangential force magnitude (N^2); see [`SlotForce::tangential`].
+    pub tangential_sq: f64,
     /// Normal tangent stiffness (N/m).
     pub stiffness: f64,
+}
+
+impl SlotForce {
+    /// Tangential force magnitude (N).
+    pub fn tangential(&self) -> f64 {
+        self.tangential_sq.sqrt()
+    }
 }
 
 /// Verlet lists of particle pairs and particle-wall pairs.
@@ -90,7 +97,7 @@ impl Neighbours {
         let dmax2 = pos
             .par_iter()
             .zip(&self.ref_pos)
-            .with_min_len(4096)
+            .with_min_len(super::grain(pos.len(), 4096))
             .map(|(a, b)| (a - b).norm_squared())
             .reduce(|| 0.0, f64::max);
         let dmax = dmax2.sqrt();

@@ -24,6 +24,11 @@ pub struct Particles {
     pub material: Vec<u16>,
     /// Rolling-resistance coefficient of each particle.
     pub mu_r: Vec<f64>,
+    /// Glue group: 0 = free; g > 0 = its x and y velocity is that of group g (a cap), see
+    /// [`World::glue_velocity`](super::World::glue_velocity).
+    pub glue: Vec<u8>,
+    /// Spin held at zero.
+    pub spin_lock: Vec<bool>,
 }
 
 impl Particles {
@@ -50,7 +55,17 @@ impl Particles {
         self.inertia.push(0.4 * mass * radius * radius);
         self.material.push(material);
         self.mu_r.push(0.0);
+        self.glue.push(0);
+        self.spin_lock.push(false);
         (self.pos.len() - 1) as u32
+    }
+
+    /// Change the radius of particle `i`, keeping its density.
+    pub fn set_radius(&mut self, i: usize, radius: f64) {
+        let s = radius / self.radius[i];
+        self.radius[i] = radius;
+        self.mass[i] *= s * s * s;
+        self.inertia[i] = 0.4 * self.mass[i] * radius * radius;
     }
 
     /// Largest radius (0 when empty).

@@ -29,6 +29,8 @@ pub struct World {
     pub steps: u64,
     /// PFC local damping coefficient alpha (0 = none).
     pub local_damping: f64,
+    /// Velocity of each glue group (index g - 1 for `Particles::glue == g`).
+    pub glue_velocity: Vec<Vec3>,
 }
 
 /// Code that runs inside a step: device bodies, servos, effects. Every method defaults to
@@ -147,7 +149,7 @@ impl Engine {
         }
         let dt = world.dt;
         let t = Instant::now();
-        integrate::half_kick(&mut world.particles, dt);
+        integrate::half_kick(&mut world.particles, dt, &world.glue_velocity);
         integrate::drift(&mut world.particles, dt);
         self.times.integrate += t.elapsed();
         hook.pre_force(world);
@@ -155,7 +157,7 @@ impl Engine {
         self.forces(world);
         hook.post_force(world, &self.neighbours);
         let t = Instant::now();
-        integrate::half_kick(&mut world.particles, dt);
+        integrate::half_kick(&mut world.particles, dt, &world.glue_velocity);
         self.times.integrate += t.elapsed();
         world.steps += 1;
         world.time = world.steps as f64 * dt;

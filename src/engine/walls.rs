@@ -35,6 +35,8 @@ pub struct Wall {
     pub stiffness: f64,
     /// Number of particles touching it.
     pub contacts: u32,
+    /// Sum of the normal force magnitudes of its contacts (N), e.g. the ring pressure.
+    pub normal_sum: f64,
     /// Walls that meet this one along a seam (stacked rings, a cap inside a ring). A contact
     /// whose point on this wall lies inside an adjacent wall is covered by that wall and is
     /// not counted: a sphere at the seam of two flush rings touches one continuous bore. A
@@ -56,6 +58,7 @@ impl Wall {
             moment: Vec3::zeros(),
             stiffness: 0.0,
             contacts: 0,
+            normal_sum: 0.0,
             adjacent: Vec::new(),
         }
     }

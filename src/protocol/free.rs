@@ -120,7 +120,7 @@ fn snapshot(
                 nb.pj[s].to_string(),
                 num(o.overlap),
                 num(o.normal),
-                num(o.tangential),
+                num(o.tangential()),
             ])?;
         }
     }
@@ -132,7 +132,7 @@ fn snapshot(
                 format!("wall:{}", w.walls.walls[nb.ww[s] as usize].name),
                 num(o.overlap),
                 num(o.normal),
-                num(o.tangential),
+                num(o.tangential()),
             ])?;
         }
     }

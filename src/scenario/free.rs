@@ -248,6 +248,7 @@ impl FreeScenario {
                 time: 0.0,
                 steps: 0,
                 local_damping: s.local_damping,
+                glue_velocity: Vec::new(),
             },
             broadphase: BroadPhaseKind::parse(&s.broadphase).unwrap(),
             skin,

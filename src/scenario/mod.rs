@@ -2,12 +2,14 @@
 //! path, and validation that names the culprit.
 //!
 //! Every scenario has a top-level `kind`. Kinds:
-//! - `free`: a free-form verification problem ([`free::FreeScenario`]).
+//! - `free`: a free-form verification problem ([`free::FreeScenario`]);
+//! - `simple_shear`: a simple shear test ([`shear::ShearScenario`]).
 //!
 //! The keys of each kind are documented in `docs/scenarios.md`.
 
 pub mod common;
 pub mod free;
+pub mod shear;
 
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::Path;
@@ -16,6 +18,8 @@ use std::path::Path;
 pub enum Scenario {
     /// Free-form verification problem.
     Free(Box<free::FreeScenario>),
+    /// Simple shear test.
+    Shear(Box<shear::ShearScenario>),
 }
 
 /// Read `path`, apply `--set` overrides, and parse it by its `kind`.
@@ -32,7 +36,7 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
         .and_then(|k| k.as_str())
         .ok_or_else(|| {
             anyhow!(
-                "{}: missing top-level key `kind` (expected \"free\")",
+                "{}: missing top-level key `kind` (expected \"free\" or \"simple_shear\")",
                 path.display()
             )
         })?
@@ -46,8 +50,16 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
                 .with_context(|| format!("{}", path.display()))?;
             Ok(Scenario::Free(Box::new(s)))
         }
+        "simple_shear" => {
+            let s: shear::ShearScenario = toml::Value::Table(value)
+                .try_into()
+                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+            s.validate()
+                .with_context(|| format!("{}", path.display()))?;
+            Ok(Scenario::Shear(Box::new(s)))
+        }
         other => bail!(
-            "{}: unknown scenario kind `{other}` (expected \"free\")",
+            "{}: unknown scenario kind `{other}` (expected \"free\" or \"simple_shear\")",
             path.display()
         ),
     }

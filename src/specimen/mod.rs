@@ -55,6 +55,9 @@ pub struct SpecimenSpec {
     /// TST: mu_r = multiplier (1 - sphericity); seed 0.3.
     #[serde(default = "default_mult")]
     pub mu_r_multiplier: f64,
+    /// Uniform rolling-resistance coefficient for every grain during shear (overrides the
+    /// shape values of a TST specimen).
+    pub mu_r: Option<f64>,
     /// TST: use only this many spheres, drawn at random from the table (quick twins).
     pub sample: Option<usize>,
 }
@@ -148,6 +151,12 @@ impl SpecimenSpec {
         };
         if grains.is_empty() {
             bail!("the specimen has no grains");
+        }
+        if let Some(m) = self.mu_r {
+            if !(m >= 0.0) {
+                bail!("specimen.mu_r = {m} must be >= 0");
+            }
+            grains.iter_mut().for_each(|g| g.mu_r = m);
         }
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         grains.shuffle(&mut rng);

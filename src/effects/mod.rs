@@ -1,0 +1,196 @@
+//! Physical effects: small units that hook into the run, like LAMMPS fixes.
+//!
+//! Every effect, built in or a user's own, implements [`Effect`] and is listed in a
+//! [`Catalogue`]. A scenario switches effects on in its `[effects]` table
+//! (`[effects.cap_friction] mu = 0.4`); `sheardem effects` prints the catalogue.
+//!
+//! An effect can act at three places:
+//! - [`Effect::configure`]: before the run is built, on the model's parameters (friction,
+//!   rolling resistance, ring coupling);
+//! - [`Effect::begin_stage`] and [`Effect::each_step`]: during the run, on particles and
+//!   device bodies (glue spheres to a cap, change friction with strain);
+//! - [`Effect::measure`]: on what the laboratory reads (device friction in the shear force).
+//!
+//! Each parameter has a unit, a default that leaves the model as it was, and a range.
+mod catalogue;
+
+pub use catalogue::builtin;
+
+use crate::device::Device;
+use crate::engine::{Neighbours, World};
+use crate::measure::boundary::Channels;
+use crate::scenario::shear::ShearScenario;
+use anyhow::{bail, Result};
+use std::collections::BTreeMap;
+
+/// The stage a run is in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Stage {
+    /// Generation, radius expansion, settling.
+    Prepare,
+    /// Servo consolidation.
+    Consolidate,
+    /// Constant-volume shear.
+    Shear,
+}
+
+/// What an effect sees and may change during a run.
+pub struct RunCtx<'a> {
+    /// Particles, walls, interactions.
+    pub world: &'a mut World,
+    /// The device's bodies and roles.
+    pub device: &'a mut Device,
+    /// Contact lists of the last step.
+    pub neighbours: &'a Neighbours,
+    /// Current stage.
+    pub stage: Stage,
+    /// Current shear strain (%), 0 before shear.
+    pub gamma_pct: f64,
+    /// Current cycle (cyclic shear), 0 otherwise.
+    pub cycle: u32,
+}
+
+/// A physical effect.
+pub trait Effect: Send {
+    /// Catalogue name.
+    fn name(&self) -> &str;
+    /// Change the model's parameters before the run is built.
+    fn configure(&self, _scenario: &mut ShearScenario) -> Result<()> {
+        Ok(())
+    }
+    /// Called when a stage starts.
+    fn begin_stage(&mut self, _ctx: &mut RunCtx) {}
+    /// Called before every step of a stage.
+    fn each_step(&mut self, _ctx: &mut RunCtx) {}
+    /// Adjust what the laboratory would measure.
+    fn measure(&self, _channels: &mut Channels, _device: &Device) {}
+}
+
+/// A parameter of an effect.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Param {
+    /// Name in the scenario table.
+    pub name: &'static str,
+    /// Unit ("-" for none, "bool" for switches).
+    pub unit: &'static str,
+    /// Value that leaves the model unchanged; `None` means "the scenario's own value".
+    pub default: Option<f64>,
+    /// Allowed range.
+    pub min: f64,
+    /// Allowed range.
+    pub max: f64,
+    /// A value a diagnosis probes with.
+    pub probe: f64,
+}
+
+/// What the catalogue says about an effect.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EffectInfo {
+    /// Name.
+    pub name: &'static str,
+    /// Parameters.
+    pub params: Vec<Param>,
+    /// What it changes physically.
+    pub physics: &'static str,
+    /// Where it shows in the measurements.
+    pub signature: &'static str,
+    /// Whether it acts only during shear (a diagnosis can then share the consolidated state).
+    pub shear_only: bool,
+}
+
+/// Builds an effect from its parameter values.
+pub type Maker = fn(&BTreeMap<String, f64>) -> Result<Box<dyn Effect>>;
+
+/// The catalogue of effects: built-in and registered ones through the same door.
+pub struct Catalogue {
+    entries: Vec<(EffectInfo, Maker)>,
+}
+
+impl Catalogue {
+    /// An empty catalogue.
+    pub fn empty() -> Self {
+        Self {
+            entries: Vec::new(),
+        }
+    }
+    /// Register an effect.
+    pub fn register(&mut self, info: EffectInfo, make: Maker) {
+        self.entries.push((info, make));
+    }
+    /// Every entry's description.
+    pub fn infos(&self) -> impl Iterator<Item = &EffectInfo> {
+        self.entries.iter().map(|e| &e.0)
+    }
+    /// Description of `name`.
+    pub fn info(&self, name: &str) -> Option<&EffectInfo> {
+        self.infos().find(|i| i.name == name)
+    }
+    /// Build `name` from a scenario table, checking every key against the catalogue.
+    pub fn make(&self, name: &str, table: &toml::Table) -> Result<Option<Box<dyn Effect>>> {
+        let Some((info, make)) = self.entries.iter().find(|e| e.0.name == name) else {
+            let names: Vec<&str> = self.infos().map(|i| i.name).collect();
+            bail!(
+                "effects.{name}: unknown effect (known: {})",
+                names.join(", ")
+            );
+        };
+        let mut values = BTreeMap::new();
+        let mut enabled = true;
+        for (k, v) in table {
+            if k == "enabled" {
+                enabled = v.as_bool().ok_or_else(|| {
+                    anyhow::anyhow!("effects.{name}.enabled must be true or false")
+                })?;
+                continue;
+            }
+            let Some(p) = info.params.iter().find(|p| p.name == k) else {
+                let names: Vec<&str> = info.params.iter().map(|p| p.name).collect();
+                bail!(
+                    "effects.{name}.{k}: unknown parameter (expected: enabled, {})",
+                    names.join(", ")
+                );
+            };
+            let x = match v {
+                toml::Value::Float(f) => *f,
+                toml::Value::Integer(i) => *i as f64,
+                toml::Value::Boolean(b) => f64::from(u8::from(*b)),
+                _ => bail!("effects.{name}.{k} must be a number"),
+            };
+            if !(x >= p.min && x <= p.max) {
+                bail!(
+                    "effects.{name}.{k} = {x} is outside [{}, {}] {}",
+                    p.min,
+                    p.max,
+                    p.unit
+                );
+            }
+            values.insert(k.clone(), x);
+        }
+        if !enabled {
+            return Ok(None);
+        }
+        for p in &info.params {
+            if let Some(d) = p.default {
+                values.entry(p.name.to_string()).or_insert(d);
+            }
+        }
+        make(&values).map(Some)
+    }
+
+    /// Every effect switched on in a scenario.
+    pub fn from_scenario(&self, effects: &toml::Table) -> Result<Vec<Box<dyn Effect>>> {
+        let mut out = Vec::new();
+        for (name, v) in effects {
+            let table = match v {
+                toml::Value::Table(t) => t.clone(),
+                toml::Value::Boolean(true) => toml::Table::new(),
+                toml::Value::Boolean(false) => continue,
+                _ => bail!("effects.{name} must be a table ([effects.{name}]) or true/false"),
+            };
+            if let Some(e) = self.make(name, &table)? {
+                out.push(e);
+            }
+        }
+        Ok(out)
+    }
+}

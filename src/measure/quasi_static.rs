@@ -1,0 +1,45 @@
+//! Quasi-static checks (SPEC 2.3): mean unbalanced-force ratio, inertial number,
+//! coordination number.
+use crate::engine::{Neighbours, World};
+
+/// The seed's limit on the mean unbalanced-force ratio.
+pub const UNBALANCED_LIMIT: f64 = 1e-3;
+/// The seed's limit on the top/bottom shear stress difference.
+pub const TOP_BOTTOM_LIMIT: f64 = 0.025;
+/// The usual quasi-static limit on the inertial number.
+pub const INERTIAL_LIMIT: f64 = 1e-3;
+
+/// Mean unbalanced force over mean contact force (PFC's ratio). Gravity is part of the
+/// unbalanced force, as in PFC.
+pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
+    let p = &world.particles;
+    if p.is_empty() {
+        return 0.0;
+    }
+    let unbalanced: f64 = p.force.iter().map(|f| f.norm()).sum::<f64>() / p.len() as f64;
+    let (mut sum, mut n) = (0.0, 0usize);
+    for o in nb.pair_force.iter().chain(nb.wall_force.iter()) {
+        if o.overlap > 0.0 {
+            sum += o.normal;
+            n += 1;
+        }
+    }
+    if n == 0 || sum == 0.0 {
+        return f64::INFINITY;
+    }
+    unbalanced / (sum / n as f64)
+}
+
+/// Mean coordination number 2 N_c / N_p over sphere-sphere contacts.
+pub fn coordination(world: &World, nb: &Neighbours) -> f64 {
+    let n = world.particles.len().max(1) as f64;
+    2.0 * nb.pair_force.iter().filter(|o| o.overlap > 0.0).count() as f64 / n
+}
+
+/// Inertial number I = gamma_dot d sqrt(rho / p).
+pub fn inertial_number(strain_rate: f64, diameter: f64, density: f64, pressure: f64) -> f64 {
+    if pressure <= 0.0 {
+        return f64::INFINITY;
+    }
+    strain_rate.abs() * diameter * (density / pressure).sqrt()
+}

@@ -1,0 +1,903 @@
+//! The simple shear test (seed 3.3, 4.3): prepare -> consolidate -> shear, with outputs.
+//!
+//! 1. Grains are placed at a fraction of their radius without overlap, then grown in steps
+//!    with cycling between them, friction and mu_r zero.
+//! 2. The preparation friction and mu_r are assigned, gravity acts, the bed settles.
+//! 3. The top cap's servo consolidates to sigma'_v0 in increments (local damping on), then
+//!    holds it while the working friction and mu_r replace the preparation values.
+//!    With a target void ratio, steps 1-3 are repeated with another preparation friction
+//!    until the consolidated void ratio is within tolerance, or the closest is reported.
+//! 4. The working friction and mu_r are assigned; shear at constant volume (caps fixed
+//!    vertically), strain-controlled (monotonic) or stress-controlled by a servo (cyclic,
+//!    reversal at +-CSR), until the target strain, liquefaction or the cycle limit.
+use super::progress::Progress;
+use crate::device::{Device, Drive, Servo, ServoLaw};
+use crate::effects::{self, Effect, RunCtx, Stage};
+use crate::engine::{timestep, Engine, Particles, World};
+use crate::measure::boundary::{self, Channels, Reference};
+use crate::measure::quasi_static;
+use crate::output::{num, write_atomic, CsvOut};
+use crate::scenario::common::vec3;
+use crate::scenario::shear::{Built, ShearScenario};
+use crate::specimen::{placement, solid_volume, Grain};
+use crate::Vec3;
+use anyhow::{bail, Context, Result};
+use serde::Serialize;
+use std::path::Path;
+use std::time::Instant;
+
+/// What `summary.json` holds.
+#[derive(Debug, Clone, Serialize)]
+pub struct ShearSummary {
+    /// Scenario title.
+    pub title: String,
+    /// Number of spheres.
+    pub particles: usize,
+    /// Void ratio at the end of consolidation.
+    pub void_ratio_consolidated: f64,
+    /// Target void ratio, if any.
+    pub void_ratio_target: Option<f64>,
+    /// Preparation friction used (after targeting).
+    pub preparation_friction: f64,
+    /// Preparation runs made.
+    pub preparation_tries: usize,
+    /// Height at the end of consolidation (m).
+    pub height_m: f64,
+    /// sigma'_v at the start of shear (kPa).
+    pub sigma_v0_kpa: f64,
+    /// Steps in all stages.
+    pub steps: u64,
+    /// Wall-clock seconds.
+    pub wall_s: f64,
+    /// Cycles to liquefaction (cyclic), null if none.
+    pub cycles_to_liquefaction: Option<u32>,
+    /// Why the shear stage ended.
+    pub stopped_because: String,
+    /// Shear strain reached (%).
+    pub gamma_final_pct: f64,
+    /// Peak shear stress (kPa).
+    pub tau_peak_kpa: f64,
+    /// Mean unbalanced-force ratio during shear.
+    pub unbalanced_ratio_mean: f64,
+    /// Inertial number of the shear stage.
+    pub inertial_number: f64,
+    /// Largest top/bottom shear stress difference over |tau| on output rows past 0.1 % strain
+    /// path where |tau| is above 20 % of its running peak.
+    pub top_bottom_difference: f64,
+    /// Warnings about the quasi-static criteria.
+    pub warnings: Vec<String>,
+    /// Mean coordination number at the end of consolidation.
+    pub coordination_consolidated: f64,
+    /// Effects switched on.
+    pub effects: Vec<String>,
+    /// Density scaling factor.
+    pub density_scaling: f64,
+    /// Seed of the specimen.
+    pub seed: u64,
+}
+
+/// Everything a run needs.
+pub struct ShearRun<'a> {
+    /// The scenario (effects already configured by [`prepare_scenario`]).
+    pub scenario: ShearScenario,
+    /// Directory of the scenario file (TST tables are relative to it).
+    pub scenario_dir: &'a Path,
+    /// Output directory (prepared).
+    pub out: &'a Path,
+    /// Seed override.
+    pub seed: Option<u64>,
+    /// Progress printer.
+    pub progress: Progress,
+}
+
+/// Apply the effects' parameter changes to the scenario; returns the effects.
+pub fn prepare_scenario(sc: &mut ShearScenario) -> Result<Vec<Box<dyn Effect>>> {
+    let catalogue = effects::builtin();
+    let list = catalogue.from_scenario(&sc.effects)?;
+    for e in &list {
+        e.configure(sc)
+            .with_context(|| format!("effects.{}", e.name()))?;
+    }
+    sc.validate()?;
+    Ok(list)
+}
+
+struct Stages<'a> {
+    sc: &'a ShearScenario,
+    built: Built,
+    grains: Vec<Grain>,
+    positions: Vec<Vec3>,
+    solid: f64,
+    start_height: f64,
+}
+
+impl Stages<'_> {
+    /// Interaction table with particle friction `mu` and rolling on or off.
+    fn interactions(
+        &self,
+        mu: f64,
+        rolling: bool,
+        walls: bool,
+    ) -> Result<crate::engine::Interactions> {
+        let mut c = self.sc.contact.clone();
+        c.friction = mu;
+        if !rolling {
+            c.rolling = "none".into();
+        }
+        let (cap, ring) = if walls {
+            (self.sc.device.cap_friction, self.sc.device.ring_friction)
+        } else {
+            (0.0, 0.0)
+        };
+        let wc = self.sc.wall_contacts(&self.built.device, cap, ring);
+        c.interactions(&self.built.materials, &wc)
+    }
+
+    /// A fresh world at the start of preparation: small grains, top cap at the start height.
+    fn initial(&self, fraction: f64) -> Result<(World, Device)> {
+        let mut device = self.built.device.clone();
+        // rings and box walls are held in line until shear starts
+        for b in device.bodies.bodies.iter_mut() {
+            b.drive = [Drive::Fixed; 3];
+        }
+        let mut walls = std::mem::take(&mut device.walls);
+        let top = walls.find("top_cap").expect("top cap");
+        let drop = device.height_m - self.start_height;
+        walls.get_mut(top).translate(Vec3::new(0.0, 0.0, -drop));
+        let mut p = Particles::default();
+        let m = &self.built.materials[self.built.particle_material as usize];
+        let scale = self.sc.simulation.density_scaling;
+        for (g, x) in self.grains.iter().zip(&self.positions) {
+            let i = p.push(
+                *x,
+                g.radius * fraction,
+                m.density_kg_m3 * scale,
+                self.built.particle_material,
+            ) as usize;
+            p.mu_r[i] = 0.0;
+        }
+        let world = World {
+            particles: p,
+            walls,
+            interactions: self.interactions(0.0, false, true)?,
+            gravity: Vec3::zeros(),
+            dt: self.sc.simulation.dt_s,
+            time: 0.0,
+            steps: 0,
+            local_damping: self.sc.preparation.local_damping,
+            glue_velocity: Vec::new(),
+        };
+        Ok((world, device))
+    }
+}
+
+fn skin(sc: &ShearScenario, grains: &[Grain]) -> f64 {
+    let rmin = grains
+        .iter()
+        .map(|g| g.radius)
+        .fold(f64::INFINITY, f64::min);
+    sc.simulation.skin_m.unwrap_or(0.2 * rmin)
+}
+
+/// Result of one preparation + consolidation.
+struct Consolidated {
+    world: World,
+    device: Device,
+    engine: Engine,
+    void_ratio: f64,
+    rows: Vec<[f64; 5]>,
+}
+
+fn prepare_and_consolidate(
+    st: &Stages,
+    mu_prep: f64,
+    progress: &mut Progress,
+) -> Result<Consolidated> {
+    let sc = st.sc;
+    let pr = &sc.preparation;
+    let f = pr.initial_radius_fraction;
+    let (mut world, mut device) = st.initial(f)?;
+    let mut engine = Engine::new(st.built.broadphase, skin(sc, &st.grains));
+    // 1. radius expansion, frictionless
+    for k in 1..=pr.expansion_stages {
+        let s = f + (1.0 - f) * k as f64 / pr.expansion_stages as f64;
+        for (i, g) in st.grains.iter().enumerate() {
+            world.particles.set_radius(i, g.radius * s);
+        }
+        engine.neighbours.invalidate();
+        for n in 0..pr.cycles_per_stage {
+            engine.step(&mut world, &mut device.bodies)?;
+            if n % 256 == 0 {
+                let frac = ((k - 1) as f64 + n as f64 / pr.cycles_per_stage as f64)
+                    / pr.expansion_stages as f64;
+                progress.update(
+                    "prepare",
+                    &format!("expansion {k}/{}", pr.expansion_stages),
+                    frac,
+                    world.steps,
+                );
+            }
+        }
+    }
+    // 2. preparation friction and mu_r, gravity, settle
+    world.interactions = st.interactions(mu_prep, pr.mu_r > 0.0, true)?;
+    for m in world.particles.mu_r.iter_mut() {
+        *m = pr.mu_r;
+    }
+    // with density scaling the inertia grows but the weight must not
+    world.gravity = vec3(sc.simulation.gravity_m_s2, "simulation.gravity_m_s2")?
+        / sc.simulation.density_scaling;
+    for n in 0..pr.settle_steps {
+        engine.step(&mut world, &mut device.bodies)?;
+        if n % 256 == 0 {
+            progress.update(
+                "prepare",
+                "settling",
+                n as f64 / pr.settle_steps as f64,
+                world.steps,
+            );
+        }
+    }
+    // 3. servo consolidation in increments
+    let c = &sc.consolidation;
+    let law = match c.servo.as_str() {
+        "pid" => ServoLaw::Pid {
+            kp: c.servo_gain,
+            ki: c.servo_ki,
+            kd: c.servo_kd,
+            time_s: c.servo_time_s,
+        },
+        _ => ServoLaw::Pfc {
+            alpha: c.servo_gain,
+        },
+    };
+    let area = device.area_m2;
+    let top = device.top_cap;
+    let mut rows = Vec::new();
+    let every = (c.max_steps_per_increment / c.output_rows.max(1)).max(1);
+    // the increments with the preparation friction, then the working friction and mu_r at the
+    // final stress: the shear stage starts from equilibrium with its own parameters
+    for k in 1..=c.increments + 1 {
+        let last = k == c.increments + 1;
+        if last {
+            world.interactions = st.interactions(sc.contact.friction, true, true)?;
+            for (i, g) in st.grains.iter().enumerate() {
+                world.particles.mu_r[i] = g.mu_r;
+            }
+        }
+        let level = (k.min(c.increments)) as f64 / c.increments as f64;
+        let target = c.sigma_v_kpa * 1e3 * area * level;
+        // minimum stiffness: a bed's worth of contacts, so an empty cap approaches gently
+        let kmin = 1e5;
+        device.bodies.bodies[top].drive[2] =
+            Drive::Servo(Servo::new(target, 1.0, law, c.max_speed_m_s, kmin));
+        let mut held = 0;
+        let mut n = 0;
+        loop {
+            engine.step(&mut world, &mut device.bodies)?;
+            n += 1;
+            let fz = device.bodies.bodies[top].force.z;
+            if ((fz - target) / target).abs() < c.tolerance {
+                held += 1;
+            } else {
+                held = 0;
+            }
+            if n % every == 0 || held >= c.hold_steps {
+                let h = boundary::height(&world, &device);
+                rows.push([
+                    world.time,
+                    fz / area / 1e3,
+                    h,
+                    area * h / st.solid - 1.0,
+                    k as f64,
+                ]);
+            }
+            if n % 256 == 0 {
+                let what = if last {
+                    format!("{:.0} kPa at the working friction", fz / area / 1e3)
+                } else {
+                    format!("{:.0} of {:.0} kPa", fz / area / 1e3, target / area / 1e3)
+                };
+                progress.update(
+                    "consolidate",
+                    &what,
+                    ((k - 1) as f64 + (n as f64 / c.max_steps_per_increment as f64).min(1.0))
+                        / (c.increments + 1) as f64,
+                    world.steps,
+                );
+            }
+            if held >= c.hold_steps {
+                break;
+            }
+            if n >= c.max_steps_per_increment {
+                bail!(
+                    "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); raise \
+                     consolidation.max_steps_per_increment or consolidation.servo_gain",
+                    target / area / 1e3,
+                    c.max_steps_per_increment,
+                    fz / area / 1e3
+                );
+            }
+        }
+    }
+    let void_ratio = boundary::void_ratio(&world, &device, st.solid);
+    Ok(Consolidated {
+        world,
+        device,
+        engine,
+        void_ratio,
+        rows,
+    })
+}
+
+/// Run the whole test and write its outputs.
+pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSummary> {
+    let t0 = Instant::now();
+    let ShearRun {
+        scenario: sc,
+        scenario_dir,
+        out,
+        seed,
+        mut progress,
+    } = run;
+    let seed = seed.unwrap_or(sc.seed);
+    let built = sc.build_device()?;
+    let grains = sc.specimen.grains(scenario_dir, seed)?;
+    let solid = solid_volume(&grains);
+    let dev = &built.device;
+    let start_height = match sc.preparation.initial_void_ratio {
+        Some(e0) => {
+            let h = solid * (1.0 + e0) / dev.area_m2;
+            if h > dev.height_m + 1e-12 {
+                bail!(
+                    "preparation.initial_void_ratio = {e0} needs a height of {h:.4} m but the device holds {:.4} m; \
+                     add rings or lower the void ratio",
+                    dev.height_m
+                );
+            }
+            h
+        }
+        None => dev.height_m,
+    };
+    let e_max_gen = dev.area_m2 * start_height / solid - 1.0;
+    if e_max_gen < 0.35 {
+        bail!(
+            "the device is too small for the specimen: {} grains would fill it at void ratio {e_max_gen:.3}",
+            grains.len()
+        );
+    }
+    let region = if sc.device.kind == "shear_box" {
+        placement::Region::Box {
+            half: dev.half_width_m,
+            z0: 0.0,
+            z1: start_height,
+        }
+    } else {
+        placement::Region::Cylinder {
+            radius: dev.half_width_m,
+            z0: 0.0,
+            z1: start_height,
+        }
+    };
+    let positions = placement::place(
+        &grains,
+        sc.preparation.initial_radius_fraction,
+        region,
+        seed,
+    )?;
+    let st = Stages {
+        sc: &sc,
+        built,
+        grains,
+        positions,
+        solid,
+        start_height,
+    };
+    // timestep check with the final radii
+    {
+        let (mut w, _) = st.initial(1.0)?;
+        w.interactions = st.interactions(sc.contact.friction, true, true)?;
+        for (i, g) in st.grains.iter().enumerate() {
+            w.particles.set_radius(i, g.radius);
+        }
+        let critical =
+            timestep::critical_timestep(&w.particles, &st.built.materials, &w.interactions);
+        let s = &sc.simulation;
+        if s.dt_s > s.dt_safety * critical {
+            bail!(
+                "simulation.dt_s = {:.4e} s exceeds the stable limit {:.4e} s ({} x the critical timestep {:.4e} s); \
+                 lower dt_s or, knowingly, raise simulation.dt_safety",
+                s.dt_s,
+                s.dt_safety * critical,
+                s.dt_safety,
+                critical
+            );
+        }
+    }
+
+    // preparation and consolidation, with void-ratio targeting
+    let c = &sc.consolidation;
+    let mut mu = sc.preparation.friction;
+    let mut best: Option<Consolidated> = None;
+    let mut best_mu = mu;
+    let mut tries = 0;
+    let mut tried: Vec<(f64, f64)> = Vec::new();
+    while tries < c.max_tries {
+        tries += 1;
+        let r = prepare_and_consolidate(&st, mu, &mut progress)?;
+        progress.finish_line();
+        let e = r.void_ratio;
+        tried.push((mu, e));
+        let better = match (&best, c.target_void_ratio) {
+            (None, _) => true,
+            (Some(b), Some(t)) => (e - t).abs() < (b.void_ratio - t).abs(),
+            (Some(_), None) => false,
+        };
+        if better {
+            best = Some(r);
+            best_mu = mu;
+        }
+        let Some(target) = c.target_void_ratio else {
+            break;
+        };
+        if (e - target).abs() <= c.void_ratio_tolerance {
+            break;
+        }
+        // a looser packing needs more preparation friction: secant on (mu, e), else double/halve
+        mu = next_friction(&tried, target);
+    }
+    let mut r = best.expect("at least one preparation");
+    write_consolidation(out, &r.rows)?;
+    let void_ratio_consolidated = r.void_ratio;
+    let coordination_consolidated = quasi_static::coordination(&r.world, &r.engine.neighbours);
+    let mut warnings = Vec::new();
+    if let Some(t) = c.target_void_ratio {
+        if (void_ratio_consolidated - t).abs() > c.void_ratio_tolerance {
+            warnings.push(format!(
+                "void ratio {void_ratio_consolidated:.4} misses the target {t:.4} +- {} after {tries} preparations \
+                 (preparation friction tried: {}); the closest is used",
+                c.void_ratio_tolerance,
+                tried.iter().map(|(m, e)| format!("{m:.3} -> e {e:.4}")).collect::<Vec<_>>().join(", ")
+            ));
+        }
+    }
+
+    // shear
+    let shear = shear_stage(&st, &mut r, effects_list, &mut progress, out)?;
+    progress.finish_line();
+    warnings.extend(shear.warnings.iter().cloned());
+    let summary = ShearSummary {
+        title: sc.title.clone(),
+        particles: r.world.particles.len(),
+        void_ratio_consolidated,
+        void_ratio_target: c.target_void_ratio,
+        preparation_friction: best_mu,
+        preparation_tries: tries,
+        height_m: shear.height_m,
+        sigma_v0_kpa: shear.sigma_v0_kpa,
+        steps: r.world.steps,
+        wall_s: t0.elapsed().as_secs_f64(),
+        cycles_to_liquefaction: shear.cycles_to_liquefaction,
+        stopped_because: shear.stopped_because.clone(),
+        gamma_final_pct: shear.gamma_final_pct,
+        tau_peak_kpa: shear.tau_peak_kpa,
+        unbalanced_ratio_mean: shear.unbalanced_mean,
+        inertial_number: shear.inertial_number,
+        top_bottom_difference: shear.top_bottom,
+        warnings,
+        coordination_consolidated,
+        effects: shear.effects.clone(),
+        density_scaling: sc.simulation.density_scaling,
+        seed,
+    };
+    write_atomic(
+        &out.join("summary.json"),
+        serde_json::to_string_pretty(&summary)?.as_bytes(),
+    )?;
+    Ok(summary)
+}
+
+fn next_friction(tried: &[(f64, f64)], target: f64) -> f64 {
+    let (m1, e1) = tried[tried.len() - 1];
+    if tried.len() >= 2 {
+        let (m0, e0) = tried[tried.len() - 2];
+        if (e1 - e0).abs() > 1e-6 && (m1 - m0).abs() > 1e-9 {
+            let m = m1 + (target - e1) * (m1 - m0) / (e1 - e0);
+            return m.clamp(0.0, 2.0 * m1.max(m0).max(0.05));
+        }
+    }
+    if e1 < target {
+        (2.0 * m1).max(0.05)
+    } else {
+        0.5 * m1
+    }
+}
+
+fn write_consolidation(out: &Path, rows: &[[f64; 5]]) -> Result<()> {
+    let mut csv = CsvOut::create(
+        &out.join("consolidation.csv"),
+        &[
+            "time_s",
+            "sigma_v_kpa",
+            "height_m",
+            "void_ratio",
+            "increment",
+        ],
+    )?;
+    for r in rows {
+        csv.row([
+            num(r[0]),
+            num(r[1]),
+            num(r[2]),
+            num(r[3]),
+            format!("{}", r[4] as u32),
+        ])?;
+    }
+    csv.finish()
+}
+
+struct ShearOutcome {
+    height_m: f64,
+    sigma_v0_kpa: f64,
+    cycles_to_liquefaction: Option<u32>,
+    stopped_because: String,
+    gamma_final_pct: f64,
+    tau_peak_kpa: f64,
+    unbalanced_mean: f64,
+    inertial_number: f64,
+    top_bottom: f64,
+    warnings: Vec<String>,
+    effects: Vec<String>,
+}
+
+const SHEAR_COLUMNS: [&str; 16] = [
+    "time_s",
+    "cycle",
+    "gamma_pct",
+    "tau_kpa",
+    "sigma_v_kpa",
+    "ru",
+    "tau_top_kpa",
+    "k",
+    "gamma_actual_pct",
+    "void_ratio",
+    "height_m",
+    "unbalanced_ratio",
+    "coordination",
+    "inertial_number",
+    "friction",
+    "step",
+];
+
+fn shear_stage(
+    st: &Stages,
+    r: &mut Consolidated,
+    mut effects_list: Vec<Box<dyn Effect>>,
+    progress: &mut Progress,
+    out: &Path,
+) -> Result<ShearOutcome> {
+    let sc = st.sc;
+    let sh = &sc.shear;
+    let Consolidated {
+        world,
+        device,
+        engine,
+        ..
+    } = r;
+    // the working friction and mu_r are in place since the end of consolidation; no local
+    // damping in shear
+    world.local_damping = 0.0;
+    // rings level with or above the top cap's face move with it
+    let (_, top_face) = boundary::cap_faces(world, device);
+    let lateral = device.lateral.clone();
+    let mut free = Vec::new();
+    for b in lateral {
+        let walls = device.bodies.bodies[b].walls.clone();
+        let carried = walls.iter().all(|w| {
+            let wall = world.walls.get(*w);
+            let half = wall.shape.compute_local_aabb().half_extents().z;
+            wall.origin().z + half > top_face + 1e-9 && sc.device.kind == "stacked_ring"
+        });
+        if carried {
+            for w in walls {
+                device.bodies.reassign(w, device.top_cap);
+            }
+        } else {
+            free.push(b);
+        }
+    }
+    device.lateral = free;
+    let (bottom, top) = (device.bottom_cap, device.top_cap);
+    // the consolidation servo holds sigma'_v0 while the working friction settles in
+    device.bodies.bodies[bottom].drive = [Drive::Fixed; 3];
+    for b in &device.lateral {
+        if sc.device.kind == "stacked_ring" {
+            device.bodies.bodies[*b].drive = [Drive::Free, Drive::Fixed, Drive::Fixed];
+        }
+    }
+    let names: Vec<String> = effects_list.iter().map(|e| e.name().to_string()).collect();
+    {
+        let mut ctx = RunCtx {
+            world,
+            device,
+            neighbours: &engine.neighbours,
+            stage: Stage::Shear,
+            gamma_pct: 0.0,
+            cycle: 0,
+        };
+        for e in effects_list.iter_mut() {
+            e.begin_stage(&mut ctx);
+        }
+    }
+    // settle at the working friction, servo on; then both caps are fixed vertically
+    for _ in 0..sh.warm_steps {
+        step_with_effects(world, device, engine, &mut effects_list, 0.0, 0)?;
+    }
+    device.bodies.bodies[top].drive = [Drive::Fixed; 3];
+    let a = device.area_m2;
+    let h0 = boundary::height(world, device);
+    let sigma_v0 = device.bodies.bodies[top].force.z / a / 1e3;
+    let x0 = world
+        .walls
+        .get(device.bodies.bodies[bottom].walls[0])
+        .origin()
+        .x;
+    let reference = Reference {
+        height_m: h0,
+        sigma_v0_kpa: sigma_v0,
+        x0_m: x0,
+        solid_volume_m3: st.solid,
+    };
+    let cyclic = sh.mode == "cyclic";
+    let csr = sh.csr.unwrap_or(0.0);
+    let set_cyclic_target = |device: &mut Device, sign: f64| {
+        let target = sign * csr * sigma_v0 * 1e3 * a;
+        device.bodies.bodies[bottom].drive[0] = Drive::Servo(Servo::new(
+            target,
+            -1.0,
+            ServoLaw::Pfc { alpha: 0.05 },
+            sh.velocity_m_s,
+            1e5,
+        ));
+    };
+    if cyclic {
+        set_cyclic_target(device, 1.0);
+    } else {
+        device.bodies.bodies[bottom].drive[0] = Drive::Velocity(sh.velocity_m_s);
+    }
+    for (b, share) in device.shear_followers.clone() {
+        if !cyclic {
+            device.bodies.bodies[b].drive[0] = Drive::Velocity(share * sh.velocity_m_s);
+        }
+    }
+
+    let mut shear_csv = CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?;
+    let mut rings_csv = CsvOut::create(
+        &out.join("rings.csv"),
+        &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
+    )?;
+    let t_start = world.time;
+    let mut cycle: u32 = 0;
+    let mut phase = 1.0;
+    let mut next_out = 0.0;
+    let mut path = 0.0;
+    let mut last_gamma = 0.0;
+    let mut tau_peak: f64 = 0.0;
+    let (mut ub_sum, mut ub_n) = (0.0, 0usize);
+    let mut top_bottom: f64 = 0.0;
+    let mut liquefied = None;
+    let stopped;
+    let d_mean = 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64;
+    let rho = st.built.materials[st.built.particle_material as usize].density_kg_m3
+        * sc.simulation.density_scaling;
+    let rate = sh.velocity_m_s / h0;
+    let max_steps = (10.0 * sh.target_strain_pct / 100.0 * h0 / sh.velocity_m_s / world.dt) as u64
+        * if cyclic {
+            (sh.max_cycles as u64 + 1) * 4
+        } else {
+            1
+        };
+    let mut n: u64 = 0;
+    let mut record = |world: &World,
+                      device: &Device,
+                      engine: &Engine,
+                      cycle: u32,
+                      ch: &Channels|
+     -> Result<f64> {
+        let ub = quasi_static::unbalanced_ratio(world, &engine.neighbours);
+        let z = quasi_static::coordination(world, &engine.neighbours);
+        let inertial =
+            quasi_static::inertial_number(rate, d_mean, rho, ch.sigma_v_kpa.max(1e-9) * 1e3);
+        let mu = world.interactions.particle[0].tangential_friction();
+        let t = num(world.time - t_start);
+        shear_csv.row([
+            t.clone(),
+            cycle.to_string(),
+            num(ch.gamma_pct),
+            num(ch.tau_kpa),
+            num(ch.sigma_v_kpa),
+            num(ch.ru),
+            num(ch.tau_top_kpa),
+            num(ch.k),
+            num(ch.gamma_actual_pct),
+            num(ch.void_ratio),
+            num(ch.height_m),
+            num(ub),
+            num(z),
+            num(inertial),
+            num(mu),
+            world.steps.to_string(),
+        ])?;
+        let (bz, _) = boundary::cap_faces(world, device);
+        let mut k = 0;
+        for b in std::iter::once(&device.bottom_cap)
+            .chain(device.lateral.iter())
+            .chain(std::iter::once(&device.top_cap))
+        {
+            for w in &device.bodies.bodies[*b].walls {
+                let wall = world.walls.get(*w);
+                if wall.name.ends_with("_cap") {
+                    continue;
+                }
+                let _ = k;
+                rings_csv.row([
+                    t.clone(),
+                    num(ch.gamma_pct),
+                    wall.name.trim_start_matches("ring").to_string(),
+                    num((wall.origin().z - bz) * 1e3),
+                    num((wall.origin().x - x0) * 1e3),
+                ])?;
+                k += 1;
+            }
+        }
+        Ok(ub)
+    };
+    loop {
+        let ch = channels(world, device, engine, &reference, &effects_list);
+        let g = ch.gamma_pct;
+        path += (g - last_gamma).abs();
+        last_gamma = g;
+        tau_peak = tau_peak.max(ch.tau_kpa.abs());
+        if path >= next_out {
+            // the seed's check, on output rows once shear is established
+            if path > 0.1 && ch.tau_kpa.abs() > 0.2 * tau_peak {
+                top_bottom = top_bottom.max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
+            }
+            let ub = record(world, device, engine, cycle, &ch)?;
+            if ub.is_finite() {
+                ub_sum += ub;
+                ub_n += 1;
+            }
+            next_out += sh.output_interval_strain_pct;
+        }
+        if cyclic {
+            let ratio = ch.tau_kpa / sigma_v0;
+            if phase > 0.0 && ratio >= csr {
+                phase = -1.0;
+                set_cyclic_target(device, -1.0);
+            } else if phase < 0.0 && ratio <= -csr {
+                phase = 1.0;
+                cycle += 1;
+                set_cyclic_target(device, 1.0);
+            }
+            if g.abs() >= sh.liquefaction_strain_pct && liquefied.is_none() {
+                liquefied = Some(cycle + 1);
+                record(world, device, engine, cycle, &ch)?;
+                stopped = "liquefaction".to_string();
+                break;
+            }
+            if cycle >= sh.max_cycles {
+                record(world, device, engine, cycle, &ch)?;
+                stopped = "cycle_limit".to_string();
+                break;
+            }
+            progress.update(
+                "shear",
+                &format!("cycle {}, gamma {g:.3} %", cycle + 1),
+                cycle as f64 / sh.max_cycles as f64,
+                world.steps,
+            );
+        } else {
+            if g >= sh.target_strain_pct {
+                record(world, device, engine, cycle, &ch)?;
+                stopped = "target_strain".to_string();
+                break;
+            }
+            progress.update(
+                "shear",
+                &format!("gamma {g:.3} %"),
+                g / sh.target_strain_pct,
+                world.steps,
+            );
+        }
+        if n >= max_steps {
+            record(world, device, engine, cycle, &ch)?;
+            stopped = "step_limit".to_string();
+            break;
+        }
+        step_with_effects(world, device, engine, &mut effects_list, g, cycle)?;
+        n += 1;
+    }
+    drop(record);
+    shear_csv.finish()?;
+    rings_csv.finish()?;
+    let ch = channels(world, device, engine, &reference, &effects_list);
+    let unbalanced_mean = if ub_n > 0 {
+        ub_sum / ub_n as f64
+    } else {
+        f64::NAN
+    };
+    let inertial_number = quasi_static::inertial_number(rate, d_mean, rho, sigma_v0 * 1e3);
+    let mut warnings = Vec::new();
+    if unbalanced_mean > quasi_static::UNBALANCED_LIMIT {
+        warnings.push(format!(
+            "mean unbalanced-force ratio {unbalanced_mean:.2e} exceeds the seed's {:.0e}: shear more slowly",
+            quasi_static::UNBALANCED_LIMIT
+        ));
+    }
+    if inertial_number > quasi_static::INERTIAL_LIMIT {
+        warnings.push(format!(
+            "inertial number {inertial_number:.2e} exceeds {:.0e}: not quasi-static",
+            quasi_static::INERTIAL_LIMIT
+        ));
+    }
+    if top_bottom > quasi_static::TOP_BOTTOM_LIMIT {
+        warnings.push(format!(
+            "top and bottom shear stresses differ by up to {:.1} % (seed's limit {:.1} %)",
+            100.0 * top_bottom,
+            100.0 * quasi_static::TOP_BOTTOM_LIMIT
+        ));
+    }
+    Ok(ShearOutcome {
+        height_m: h0,
+        sigma_v0_kpa: sigma_v0,
+        cycles_to_liquefaction: liquefied,
+        stopped_because: stopped,
+        gamma_final_pct: ch.gamma_pct,
+        tau_peak_kpa: tau_peak,
+        unbalanced_mean,
+        inertial_number,
+        top_bottom,
+        warnings,
+        effects: names,
+    })
+}
+
+fn channels(
+    world: &World,
+    device: &Device,
+    engine: &Engine,
+    r: &Reference,
+    effects_list: &[Box<dyn Effect>],
+) -> Channels {
+    let mut ch = boundary::sample(world, device, &engine.neighbours, r);
+    for e in effects_list {
+        e.measure(&mut ch, device);
+    }
+    ch
+}
+
+fn step_with_effects(
+    world: &mut World,
+    device: &mut Device,
+    engine: &mut Engine,
+    effects_list: &mut [Box<dyn Effect>],
+    gamma_pct: f64,
+    cycle: u32,
+) -> Result<()> {
+    if !effects_list.is_empty() {
+        let mut ctx = RunCtx {
+            world,
+            device,
+            neighbours: &engine.neighbours,
+            stage: Stage::Shear,
+            gamma_pct,
+            cycle,
+        };
+        for e in effects_list.iter_mut() {
+            e.each_step(&mut ctx);
+        }
+    }
+    engine.step(world, &mut device.bodies)?;
+    Ok(())
+}

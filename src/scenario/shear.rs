@@ -1,0 +1,464 @@
+//! The simple-shear scenario kind (`kind = "simple_shear"`): specimen, device, protocol.
+use super::common::{material_index, vec3, ContactSpec, MaterialSpec, WallContact};
+use crate::device::shear_box::ShearBoxSpec;
+use crate::device::stacked_ring::{PartMaterials, StackedRingSpec};
+use crate::device::Device;
+use crate::engine::{timestep, BroadPhaseKind};
+use crate::specimen::SpecimenSpec;
+use anyhow::{bail, Context, Result};
+use contact::Material;
+use serde::Deserialize;
+
+/// A simple-shear scenario file.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShearScenario {
+    /// Always `simple_shear`.
+    pub kind: String,
+    /// Free text.
+    #[serde(default)]
+    pub title: String,
+    /// Seed of the specimen's random placement (`--seed` overrides).
+    #[serde(default = "one")]
+    pub seed: u64,
+    /// Numerics.
+    pub simulation: NumericsSpec,
+    /// Materials.
+    pub materials: Vec<MaterialSpec>,
+    /// Specimen.
+    pub specimen: SpecimenSpec,
+    /// Device.
+    pub device: DeviceSpec,
+    /// Contact law and working friction (shear stage).
+    #[serde(default)]
+    pub contact: ContactSpec,
+    /// Preparation stage.
+    #[serde(default)]
+    pub preparation: PreparationSpec,
+    /// Consolidation stage.
+    pub consolidation: ConsolidationSpec,
+    /// Shear stage.
+    pub shear: ShearSpec,
+    /// Physical effects by name (see `sheardem effects`).
+    #[serde(default)]
+    pub effects: toml::Table,
+}
+
+fn one() -> u64 {
+    1
+}
+
+/// `[simulation]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NumericsSpec {
+    /// Timestep (s).
+    pub dt_s: f64,
+    /// Largest allowed fraction of the critical timestep.
+    #[serde(default = "safety")]
+    pub dt_safety: f64,
+    /// Verlet skin (m); default 0.1 x the smallest diameter.
+    pub skin_m: Option<f64>,
+    /// `parry` or `cells`.
+    #[serde(default = "bp")]
+    pub broadphase: String,
+    /// Gravity (m/s^2).
+    #[serde(default = "gravity")]
+    pub gravity_m_s2: [f64; 3],
+    /// Mass scaling factor for all stages (1 = none); the inertial number is reported.
+    #[serde(default = "unit")]
+    pub density_scaling: f64,
+}
+
+fn safety() -> f64 {
+    timestep::DEFAULT_SAFETY
+}
+fn bp() -> String {
+    "parry".into()
+}
+fn gravity() -> [f64; 3] {
+    [0.0, 0.0, -9.81]
+}
+fn unit() -> f64 {
+    1.0
+}
+
+/// `[device]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DeviceSpec {
+    /// `stacked_ring` or `shear_box`.
+    #[serde(rename = "type")]
+    pub kind: String,
+    /// Material of the caps.
+    pub cap_material: String,
+    /// Material of the rings or box walls.
+    pub ring_material: String,
+    /// Particle-cap friction.
+    #[serde(default)]
+    pub cap_friction: f64,
+    /// Particle-ring friction (rings are frictionless in the seed).
+    #[serde(default)]
+    pub ring_friction: f64,
+    /// Geometry of the stacked-ring device.
+    pub stacked_ring: Option<StackedRingSpec>,
+    /// Geometry of the shear box.
+    pub shear_box: Option<ShearBoxSpec>,
+}
+
+/// `[preparation]` (seed protocol steps 1-3).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PreparationSpec {
+    /// Radius at generation as a fraction of the final radius.
+    #[serde(default = "frac")]
+    pub initial_radius_fraction: f64,
+    /// Void ratio of the generation volume; sets the top cap's starting height (default:
+    /// the whole device height).
+    pub initial_void_ratio: Option<f64>,
+    /// Radius expansion steps.
+    #[serde(default = "six")]
+    pub expansion_stages: usize,
+    /// Steps of cycling after each expansion.
+    #[serde(default = "cycles")]
+    pub cycles_per_stage: u64,
+    /// Friction during settling and consolidation (tuned by void-ratio targeting).
+    #[serde(default = "prep_mu")]
+    pub friction: f64,
+    /// mu_r during settling and consolidation.
+    #[serde(default)]
+    pub mu_r: f64,
+    /// Steps of settling with gravity and the preparation friction.
+    #[serde(default = "settle")]
+    pub settle_steps: u64,
+    /// PFC local damping alpha during preparation and consolidation (seed: <= 0.1).
+    #[serde(default = "damp")]
+    pub local_damping: f64,
+}
+
+fn frac() -> f64 {
+    0.6
+}
+fn six() -> usize {
+    6
+}
+fn cycles() -> u64 {
+    1500
+}
+fn prep_mu() -> f64 {
+    0.1
+}
+fn settle() -> u64 {
+    3000
+}
+fn damp() -> f64 {
+    0.1
+}
+
+impl Default for PreparationSpec {
+    fn default() -> Self {
+        Self {
+            initial_radius_fraction: frac(),
+            initial_void_ratio: None,
+            expansion_stages: six(),
+            cycles_per_stage: cycles(),
+            friction: prep_mu(),
+            mu_r: 0.0,
+            settle_steps: settle(),
+            local_damping: damp(),
+        }
+    }
+}
+
+/// `[consolidation]` (seed protocol step 4).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ConsolidationSpec {
+    /// Target vertical effective stress (kPa).
+    pub sigma_v_kpa: f64,
+    /// Number of equal stress increments to the target.
+    #[serde(default = "four")]
+    pub increments: usize,
+    /// `pfc` or `pid`.
+    #[serde(default = "pfc")]
+    pub servo: String,
+    /// PFC relaxation factor alpha (or PID Kp).
+    #[serde(default = "alpha")]
+    pub servo_gain: f64,
+    /// PID integral gain.
+    #[serde(default)]
+    pub servo_ki: f64,
+    /// PID derivative gain.
+    #[serde(default)]
+    pub servo_kd: f64,
+    /// PID time scale (s).
+    #[serde(default = "pid_t")]
+    pub servo_time_s: f64,
+    /// Largest cap speed (m/s).
+    #[serde(default = "vmax")]
+    pub max_speed_m_s: f64,
+    /// Relative stress tolerance for an increment to count as reached.
+    #[serde(default = "tol")]
+    pub tolerance: f64,
+    /// Steps the stress must stay within tolerance.
+    #[serde(default = "hold")]
+    pub hold_steps: u64,
+    /// Step limit per increment.
+    #[serde(default = "maxsteps")]
+    pub max_steps_per_increment: u64,
+    /// Target void ratio after consolidation (optional).
+    pub target_void_ratio: Option<f64>,
+    /// Accepted distance from the target void ratio.
+    #[serde(default = "etol")]
+    pub void_ratio_tolerance: f64,
+    /// Preparation runs allowed to hit the target void ratio.
+    #[serde(default = "tries")]
+    pub max_tries: usize,
+    /// Rows written to consolidation.csv per increment (about).
+    #[serde(default = "rows")]
+    pub output_rows: u64,
+}
+
+fn four() -> usize {
+    4
+}
+fn pfc() -> String {
+    "pfc".into()
+}
+fn alpha() -> f64 {
+    0.3
+}
+fn pid_t() -> f64 {
+    1e-4
+}
+fn vmax() -> f64 {
+    0.05
+}
+fn tol() -> f64 {
+    0.01
+}
+fn hold() -> u64 {
+    500
+}
+fn maxsteps() -> u64 {
+    60_000
+}
+fn etol() -> f64 {
+    0.002
+}
+fn tries() -> usize {
+    4
+}
+fn rows() -> u64 {
+    20
+}
+
+/// `[shear]` (seed protocol step 5).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ShearSpec {
+    /// `monotonic` (strain controlled) or `cyclic` (stress controlled).
+    pub mode: String,
+    /// Bottom-cap speed (m/s): the monotonic rate, and the cyclic servo's speed limit.
+    #[serde(default = "vshear")]
+    pub velocity_m_s: f64,
+    /// Stop at this shear strain (%).
+    #[serde(default = "ten")]
+    pub target_strain_pct: f64,
+    /// Cyclic stress ratio tau / sigma'_v0.
+    pub csr: Option<f64>,
+    /// Stop after this many cycles.
+    #[serde(default = "ten_cycles")]
+    pub max_cycles: u32,
+    /// Liquefaction: single-amplitude strain (%).
+    #[serde(default = "liq")]
+    pub liquefaction_strain_pct: f64,
+    /// Strain between output rows (%).
+    #[serde(default = "dg")]
+    pub output_interval_strain_pct: f64,
+    /// Steps at the working friction before shearing starts.
+    #[serde(default = "warm")]
+    pub warm_steps: u64,
+}
+
+fn vshear() -> f64 {
+    4.8e-3
+}
+fn ten() -> f64 {
+    10.0
+}
+fn ten_cycles() -> u32 {
+    10
+}
+fn liq() -> f64 {
+    3.75
+}
+fn dg() -> f64 {
+    0.02
+}
+fn warm() -> u64 {
+    1000
+}
+
+/// Materials, device and interaction table built from a scenario.
+pub struct Built {
+    /// Materials in scenario order.
+    pub materials: Vec<Material>,
+    /// Particle material index.
+    pub particle_material: u16,
+    /// The device.
+    pub device: Device,
+    /// Broad phase.
+    pub broadphase: BroadPhaseKind,
+}
+
+impl ShearScenario {
+    /// Check what the types cannot.
+    pub fn validate(&self) -> Result<()> {
+        let s = &self.simulation;
+        if !(s.dt_s > 0.0) || !s.dt_s.is_finite() {
+            bail!(
+                "simulation.dt_s = {} must be a positive number of seconds",
+                s.dt_s
+            );
+        }
+        if !(s.dt_safety > 0.0 && s.dt_safety <= 1.0) {
+            bail!("simulation.dt_safety = {} must be in (0, 1]", s.dt_safety);
+        }
+        if BroadPhaseKind::parse(&s.broadphase).is_none() {
+            bail!(
+                "simulation.broadphase = \"{}\" is unknown (expected parry or cells)",
+                s.broadphase
+            );
+        }
+        if !(s.density_scaling >= 1.0) {
+            bail!(
+                "simulation.density_scaling = {} must be >= 1",
+                s.density_scaling
+            );
+        }
+        vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?;
+        let p = &self.preparation;
+        if !(p.initial_radius_fraction > 0.0 && p.initial_radius_fraction <= 1.0) {
+            bail!(
+                "preparation.initial_radius_fraction = {} must be in (0, 1]",
+                p.initial_radius_fraction
+            );
+        }
+        if p.expansion_stages == 0 {
+            bail!("preparation.expansion_stages must be at least 1");
+        }
+        if !(p.friction >= 0.0) || !(p.mu_r >= 0.0) {
+            bail!("preparation.friction and preparation.mu_r must be >= 0");
+        }
+        if !(0.0..1.0).contains(&p.local_damping) {
+            bail!(
+                "preparation.local_damping = {} must be in [0, 1)",
+                p.local_damping
+            );
+        }
+        let c = &self.consolidation;
+        if !(c.sigma_v_kpa > 0.0) {
+            bail!(
+                "consolidation.sigma_v_kpa = {} must be positive",
+                c.sigma_v_kpa
+            );
+        }
+        if c.increments == 0 {
+            bail!("consolidation.increments must be at least 1");
+        }
+        if !matches!(c.servo.as_str(), "pfc" | "pid") {
+            bail!(
+                "consolidation.servo = \"{}\" is unknown (expected pfc or pid)",
+                c.servo
+            );
+        }
+        if !(c.servo_gain > 0.0 && c.servo_gain <= 1.0) {
+            bail!(
+                "consolidation.servo_gain = {} must be in (0, 1]",
+                c.servo_gain
+            );
+        }
+        if !(c.tolerance > 0.0) || c.max_tries == 0 {
+            bail!("consolidation.tolerance must be positive and max_tries at least 1");
+        }
+        let sh = &self.shear;
+        match sh.mode.as_str() {
+            "monotonic" => {}
+            "cyclic" => match sh.csr {
+                Some(x) if x > 0.0 => {}
+                _ => bail!("shear.csr must be given and positive for shear.mode = \"cyclic\""),
+            },
+            other => bail!("shear.mode = \"{other}\" is unknown (expected monotonic or cyclic)"),
+        }
+        if !(sh.velocity_m_s > 0.0) {
+            bail!("shear.velocity_m_s = {} must be positive", sh.velocity_m_s);
+        }
+        if !(sh.target_strain_pct > 0.0) || !(sh.output_interval_strain_pct > 0.0) {
+            bail!("shear.target_strain_pct and shear.output_interval_strain_pct must be positive");
+        }
+        Ok(())
+    }
+
+    /// Materials, device and broad phase.
+    pub fn build_device(&self) -> Result<Built> {
+        let materials = self
+            .materials
+            .iter()
+            .map(|m| m.material())
+            .collect::<Result<Vec<_>>>()?;
+        let particle_material =
+            material_index(&self.materials, &self.specimen.material, "specimen")?;
+        let cap = material_index(
+            &self.materials,
+            &self.device.cap_material,
+            "device.cap_material",
+        )?;
+        let ring = material_index(
+            &self.materials,
+            &self.device.ring_material,
+            "device.ring_material",
+        )?;
+        let device = match self.device.kind.as_str() {
+            "stacked_ring" => {
+                let g = self.device.stacked_ring.as_ref().context(
+                    "[device.stacked_ring] is required for device.type = \"stacked_ring\"",
+                )?;
+                g.validate()?;
+                g.build(PartMaterials { cap, ring })
+            }
+            "shear_box" => {
+                let g =
+                    self.device.shear_box.as_ref().context(
+                        "[device.shear_box] is required for device.type = \"shear_box\"",
+                    )?;
+                g.validate()?;
+                g.build(cap, ring)
+            }
+            other => {
+                bail!("device.type = \"{other}\" is unknown (expected stacked_ring or shear_box)")
+            }
+        };
+        Ok(Built {
+            materials,
+            particle_material,
+            device,
+            broadphase: BroadPhaseKind::parse(&self.simulation.broadphase).unwrap(),
+        })
+    }
+
+    /// Friction of every wall in wall order: caps get `cap`, rings `ring`.
+    pub fn wall_contacts(&self, device: &Device, cap: f64, ring: f64) -> Vec<WallContact> {
+        let is_cap = device.cap_walls();
+        device
+            .walls
+            .walls
+            .iter()
+            .enumerate()
+            .map(|(k, w)| WallContact {
+                material: w.material,
+                friction: if is_cap[k] { cap } else { ring },
+            })
+            .collect()
+    }
+}

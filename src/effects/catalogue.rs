@@ -448,17 +448,10 @@ mod tests {
         let t: toml::Table = toml::from_str("mu = 0.4").unwrap();
         assert!(c.make("cap_friction", &t).unwrap().is_some());
         let bad: toml::Table = toml::from_str("mu = 7.0").unwrap();
-        assert!(c
-            .make("cap_friction", &bad)
-            .unwrap_err()
-            .to_string()
-            .contains("outside"));
+        let err = |r: Result<Option<Box<dyn Effect>>>| r.err().expect("an error").to_string();
+        assert!(err(c.make("cap_friction", &bad)).contains("outside"));
         let unknown: toml::Table = toml::from_str("grip = 1").unwrap();
-        assert!(c
-            .make("cap_friction", &unknown)
-            .unwrap_err()
-            .to_string()
-            .contains("grip"));
+        assert!(err(c.make("cap_friction", &unknown)).contains("grip"));
         assert!(c.make("warp_drive", &toml::Table::new()).is_err());
         let off: toml::Table = toml::from_str("enabled = false").unwrap();
         assert!(c.make("cap_glue", &off).unwrap().is_none());

@@ -818,7 +818,6 @@ fn shear_stage(
         step_with_effects(world, device, engine, &mut effects_list, g, cycle)?;
         n += 1;
     }
-    drop(record);
     shear_csv.finish()?;
     rings_csv.finish()?;
     let ch = channels(world, device, engine, &reference, &effects_list);

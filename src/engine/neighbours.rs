@@ -73,6 +73,8 @@ pub struct Neighbours {
     pub w_start: Vec<u32>,
     /// Positions at the last build.
     ref_pos: Vec<Vec3>,
+    /// Radii at the last build.
+    ref_radius: Vec<f64>,
     /// Wall origins at the last build.
     ref_walls: Vec<Vec3>,
     /// Number of builds so far.
@@ -89,10 +91,16 @@ impl Neighbours {
     }
 
     /// Whether the lists must be rebuilt for the current positions.
-    pub fn stale(&self, pos: &[Vec3], walls: &WallSet) -> bool {
+    pub fn stale(&self, pos: &[Vec3], radius: &[f64], walls: &WallSet) -> bool {
         if self.ref_pos.len() != pos.len() || self.ref_walls.len() != walls.len() {
             return true;
         }
+        // a growing radius uses up the skin like a displacement
+        let grow = radius
+            .iter()
+            .zip(&self.ref_radius)
+            .map(|(r, r0)| r - r0)
+            .fold(0.0, f64::max);
         use rayon::prelude::*;
         let dmax2 = pos
             .par_iter()
@@ -107,6 +115,7 @@ impl Neighbours {
             .zip(&self.ref_walls)
             .map(|(w, r)| (w.origin() - r).norm())
             .fold(0.0, f64::max);
+        let dmax = dmax + grow;
         2.0 * dmax > self.skin || dmax + wmax > self.skin
     }
 
@@ -148,6 +157,8 @@ impl Neighbours {
 
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);
+        self.ref_radius.clear();
+        self.ref_radius.extend_from_slice(radius);
         self.ref_walls = walls.walls.iter().map(|w| w.origin()).collect();
         self.builds += 1;
     }

@@ -104,7 +104,10 @@ impl Engine {
 
     fn refresh_lists(&mut self, world: &World) {
         let t = Instant::now();
-        if self.neighbours.stale(&world.particles.pos, &world.walls) {
+        if self
+            .neighbours
+            .stale(&world.particles.pos, &world.particles.radius, &world.walls)
+        {
             self.neighbours.rebuild(
                 self.broad_phase.as_mut(),
                 &world.particles.pos,

@@ -74,6 +74,8 @@ pub struct ShearSummary {
     pub density_scaling: f64,
     /// Seed of the specimen.
     pub seed: u64,
+    /// Neighbour-list builds in the kept preparation and the shear stage.
+    pub neighbour_builds: u64,
 }
 
 /// Everything a run needs.
@@ -171,12 +173,11 @@ impl Stages<'_> {
     }
 }
 
+/// Verlet skin: the scenario's, or a quarter of the mean radius (rebuilds stay rare while the
+/// lists stay short; polydisperse gravel needs the mean, not the smallest radius).
 fn skin(sc: &ShearScenario, grains: &[Grain]) -> f64 {
-    let rmin = grains
-        .iter()
-        .map(|g| g.radius)
-        .fold(f64::INFINITY, f64::min);
-    sc.simulation.skin_m.unwrap_or(0.2 * rmin)
+    let mean = grains.iter().map(|g| g.radius).sum::<f64>() / grains.len().max(1) as f64;
+    sc.simulation.skin_m.unwrap_or(0.25 * mean)
 }
 
 /// Result of one preparation + consolidation.
@@ -198,14 +199,20 @@ fn prepare_and_consolidate(
     let f = pr.initial_radius_fraction;
     let (mut world, mut device) = st.initial(f)?;
     let mut engine = Engine::new(st.built.broadphase, skin(sc, &st.grains));
-    // 1. radius expansion, frictionless
+    // 1. radius expansion, frictionless: in each stage the radii grow smoothly over the first
+    // half of the cycles (a sudden jump would make overlaps that blow grains apart), then
+    // the packing relaxes for the second half
     for k in 1..=pr.expansion_stages {
-        let s = f + (1.0 - f) * k as f64 / pr.expansion_stages as f64;
-        for (i, g) in st.grains.iter().enumerate() {
-            world.particles.set_radius(i, g.radius * s);
-        }
-        engine.neighbours.invalidate();
+        let s0 = f + (1.0 - f) * (k - 1) as f64 / pr.expansion_stages as f64;
+        let s1 = f + (1.0 - f) * k as f64 / pr.expansion_stages as f64;
+        let grow = (pr.cycles_per_stage / 2).max(1);
         for n in 0..pr.cycles_per_stage {
+            if n < grow {
+                let s = s0 + (s1 - s0) * (n + 1) as f64 / grow as f64;
+                for (i, g) in st.grains.iter().enumerate() {
+                    world.particles.set_radius(i, g.radius * s);
+                }
+            }
             engine.step(&mut world, &mut device.bodies)?;
             if n % 256 == 0 {
                 let frac = ((k - 1) as f64 + n as f64 / pr.cycles_per_stage as f64)
@@ -271,18 +278,22 @@ fn prepare_and_consolidate(
         let kmin = 1e5;
         device.bodies.bodies[top].drive[2] =
             Drive::Servo(Servo::new(target, 1.0, law, c.max_speed_m_s, kmin));
-        let mut held = 0;
+        // reached when the mean force over a window of hold_steps is within tolerance (the
+        // instantaneous force fluctuates with every rearrangement)
+        let mut window = 0.0;
+        let mut done = false;
         let mut n = 0;
         loop {
             engine.step(&mut world, &mut device.bodies)?;
             n += 1;
             let fz = device.bodies.bodies[top].force.z;
-            if ((fz - target) / target).abs() < c.tolerance {
-                held += 1;
-            } else {
-                held = 0;
+            window += fz;
+            if n % c.hold_steps.max(1) == 0 {
+                let mean = window / c.hold_steps.max(1) as f64;
+                done = ((mean - target) / target).abs() < c.tolerance;
+                window = 0.0;
             }
-            if n % every == 0 || held >= c.hold_steps {
+            if n % every == 0 || done {
                 let h = boundary::height(&world, &device);
                 rows.push([
                     world.time,
@@ -306,7 +317,7 @@ fn prepare_and_consolidate(
                     world.steps,
                 );
             }
-            if held >= c.hold_steps {
+            if done {
                 break;
             }
             if n >= c.max_steps_per_increment {
@@ -489,6 +500,7 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         effects: shear.effects.clone(),
         density_scaling: sc.simulation.density_scaling,
         seed,
+        neighbour_builds: r.engine.neighbours.builds,
     };
     write_atomic(
         &out.join("summary.json"),

@@ -57,7 +57,7 @@ pub struct NumericsSpec {
     /// Largest allowed fraction of the critical timestep.
     #[serde(default = "safety")]
     pub dt_safety: f64,
-    /// Verlet skin (m); default 0.1 x the smallest diameter.
+    /// Verlet skin (m); default a quarter of the mean radius.
     pub skin_m: Option<f64>,
     /// `parry` or `cells`.
     #[serde(default = "bp")]
@@ -200,7 +200,7 @@ pub struct ConsolidationSpec {
     /// Relative stress tolerance for an increment to count as reached.
     #[serde(default = "tol")]
     pub tolerance: f64,
-    /// Steps the stress must stay within tolerance.
+    /// Window (steps) over which the mean stress must be within tolerance.
     #[serde(default = "hold")]
     pub hold_steps: u64,
     /// Step limit per increment.
@@ -226,7 +226,7 @@ fn pfc() -> String {
     "pfc".into()
 }
 fn alpha() -> f64 {
-    0.3
+    0.5
 }
 fn pid_t() -> f64 {
     1e-4
@@ -241,7 +241,7 @@ fn hold() -> u64 {
     500
 }
 fn maxsteps() -> u64 {
-    60_000
+    100_000
 }
 fn etol() -> f64 {
     0.002

@@ -4,5 +4,6 @@ mod common;
 mod broad_phase;
 mod device;
 mod free_form;
+mod protocol;
 mod ringpack;
 mod specimen;

@@ -1,6 +1,7 @@
 //! The built-in effects. Each is a small struct implementing [`Effect`] and one catalogue row.
 use super::{Catalogue, Effect, EffectInfo, Param, RunCtx, Stage};
 use crate::device::{Device, Drive};
+use crate::engine::World;
 use crate::measure::boundary::Channels;
 use crate::scenario::shear::ShearScenario;
 use crate::Vec3;
@@ -290,6 +291,19 @@ impl Effect for CapGlue {
             ctx.world.glue_velocity = vec![Vec3::zeros(); 2];
         }
     }
+    /// The drive moves the glued spheres with the bottom cap: the force it needs for them
+    /// (minus the contact forces they feel along x) is part of the measured shear force.
+    fn measure(&self, c: &mut Channels, world: &World, device: &Device) {
+        if !self.glue {
+            return;
+        }
+        let p = &world.particles;
+        let fx: f64 = (0..p.len())
+            .filter(|&i| p.glue[i] == 1)
+            .map(|i| p.force[i].x)
+            .sum();
+        c.tau_kpa -= fx / device.area_m2 / 1e3;
+    }
     fn each_step(&mut self, ctx: &mut RunCtx) {
         if self.glue && ctx.stage == Stage::Shear {
             let b = &ctx.device.bodies.bodies;
@@ -371,7 +385,7 @@ impl Effect for DeviceFriction {
     fn name(&self) -> &str {
         "device_friction"
     }
-    fn measure(&self, c: &mut Channels, device: &Device) {
+    fn measure(&self, c: &mut Channels, _world: &World, device: &Device) {
         let v = device.bodies.bodies[device.bottom_cap].velocity.x;
         c.tau_kpa += (v / 1e-6).tanh() * self.force / device.area_m2 / 1e3;
     }

@@ -63,7 +63,7 @@ pub trait Effect: Send {
     /// Called before every step of a stage.
     fn each_step(&mut self, _ctx: &mut RunCtx) {}
     /// Adjust what the laboratory would measure.
-    fn measure(&self, _channels: &mut Channels, _device: &Device) {}
+    fn measure(&self, _channels: &mut Channels, _world: &World, _device: &Device) {}
 }
 
 /// A parameter of an effect.

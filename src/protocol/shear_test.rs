@@ -883,7 +883,7 @@ fn channels(
 ) -> Channels {
     let mut ch = boundary::sample(world, device, &engine.neighbours, r);
     for e in effects_list {
-        e.measure(&mut ch, device);
+        e.measure(&mut ch, world, device);
     }
     ch
 }

@@ -1,0 +1,210 @@
+//! Quick scenarios through the command line against the seed's qualitative findings
+//! (SPEC section 8). Each run takes one to two minutes; runs are shared between tests.
+use crate::common::*;
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::{Mutex, OnceLock};
+
+type Rows = Vec<HashMap<String, String>>;
+
+struct Run {
+    summary: serde_json::Value,
+    shear: Rows,
+    rings: Rows,
+    dir: PathBuf,
+}
+
+fn runs() -> &'static Mutex<HashMap<String, &'static Run>> {
+    static RUNS: OnceLock<Mutex<HashMap<String, &'static Run>>> = OnceLock::new();
+    RUNS.get_or_init(|| Mutex::new(HashMap::new()))
+}
+
+/// Run a quick scenario once per test binary (keyed by name and arguments).
+fn quick(name: &str, extra: &[&str]) -> &'static Run {
+    let key = format!("{name} {}", extra.join(" "));
+    if let Some(r) = runs().lock().unwrap().get(&key) {
+        return r;
+    }
+    let dir = std::env::temp_dir().join(format!(
+        "sheardem-test-{}-{}",
+        std::process::id(),
+        key.replace(['/', ' ', '='], "_")
+    ));
+    let scenario = format!("scenarios/quick/{name}.toml");
+    let mut args = vec![
+        "run",
+        scenario.as_str(),
+        "--out",
+        dir.to_str().unwrap(),
+        "--force",
+        "--quiet",
+    ];
+    args.extend_from_slice(extra);
+    sheardem_ok(&args);
+    let summary =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let run = Box::leak(Box::new(Run {
+        summary,
+        shear: read_csv(&dir.join("shear.csv")),
+        rings: read_csv(&dir.join("rings.csv")),
+        dir,
+    }));
+    runs().lock().unwrap().insert(key, run);
+    run
+}
+
+/// (z_mm, ux_mm) of every ring at the last output row, and the bottom cap's displacement.
+fn final_profile(r: &Run) -> (Vec<(f64, f64)>, f64) {
+    let t = r.rings.last().unwrap()["time_s"].clone();
+    let prof: Vec<(f64, f64)> = r
+        .rings
+        .iter()
+        .filter(|row| row["time_s"] == t)
+        .map(|row| (f(row, "z_mm"), f(row, "ux_mm")))
+        .collect();
+    let last = r.shear.last().unwrap();
+    let cap = f(last, "gamma_pct") / 100.0 * r.summary["height_m"].as_f64().unwrap() * 1e3;
+    (prof, cap)
+}
+
+#[test]
+fn a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
+    // spheres glued to the caps; the rings follow a straight line
+    let a5 = quick("steel/A-5", &[]);
+    let (prof, cap) = final_profile(a5);
+    let h = a5.summary["height_m"].as_f64().unwrap() * 1e3;
+    // ideal simple shear: ux = cap (1 - z / H); misfit as RMS over the cap displacement
+    let misfit = (prof
+        .iter()
+        .map(|(z, u)| (u - cap * (1.0 - z / h)).powi(2))
+        .sum::<f64>()
+        / prof.len() as f64)
+        .sqrt()
+        / cap;
+    assert!(
+        misfit < 0.12,
+        "A-5 ring profile misfit {misfit:.3} of the cap displacement"
+    );
+    // free rings and low cap friction; spheres slide at the caps, the lowest ring lags
+    let a1 = quick("steel/A-1", &[]);
+    let (prof, cap) = final_profile(a1);
+    let lowest = prof.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap().1;
+    let gap = (cap - lowest) / cap;
+    assert!(
+        gap > 0.3,
+        "A-1 gap at the bottom cap is {:.0} % of its displacement",
+        100.0 * gap
+    );
+}
+
+fn ru_max(r: &Run) -> f64 {
+    r.shear
+        .iter()
+        .map(|row| f(row, "ru"))
+        .fold(f64::MIN, f64::max)
+}
+
+#[test]
+fn dense_gravel_dilates_without_softening() {
+    let r = quick("gravel/mono-100kPa-Dr87", &[]);
+    let last = r.shear.last().unwrap();
+    assert!(f(last, "ru") < -0.2, "final r_u {}", f(last, "ru"));
+    let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
+    assert!(
+        f(last, "tau_kpa") > 0.95 * peak,
+        "softened: {} of peak {peak}",
+        f(last, "tau_kpa")
+    );
+    // the consolidated void ratio hits its target
+    let e = r.summary["void_ratio_consolidated"].as_f64().unwrap();
+    let t = r.summary["void_ratio_target"].as_f64().unwrap();
+    assert!(
+        (e - t).abs() <= 0.002 + 1e-12,
+        "void ratio {e} vs target {t}"
+    );
+}
+
+/// The quick loose twin contracts first (positive r_u) and then passes a phase
+/// transformation into dilation. Post-peak softening, which the seed's full-size loose
+/// specimens show, is not reproduced by this quick twin (see the notes on the issue).
+#[test]
+fn loose_gravel_builds_pore_pressure_then_transforms() {
+    let r = quick("gravel/mono-100kPa-Dr49", &[]);
+    let dense = quick("gravel/mono-100kPa-Dr87", &[]);
+    assert!(ru_max(r) > 0.03, "largest r_u {}", ru_max(r));
+    let last = f(r.shear.last().unwrap(), "ru");
+    assert!(
+        last < ru_max(r) - 0.1,
+        "no phase transformation: r_u {last} at the end"
+    );
+    // the dense twin never contracts as much
+    assert!(
+        ru_max(dense) < ru_max(r),
+        "dense {} vs loose {}",
+        ru_max(dense),
+        ru_max(r)
+    );
+}
+
+/// Stress-controlled cycles at CSR 0.095 accumulate pore pressure cycle after cycle. (The
+/// quick twin does not liquefy within 10 cycles; see the notes on the issue.)
+#[test]
+fn cyclic_loose_gravel_accumulates_pore_pressure() {
+    let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
+    let ru_at = |c: u64| {
+        r.shear
+            .iter()
+            .filter(|row| row["cycle"].parse::<u64>().unwrap() == c)
+            .map(|row| f(row, "ru"))
+            .fold(f64::MIN, f64::max)
+    };
+    let cycles = r.shear.last().unwrap()["cycle"].parse::<u64>().unwrap();
+    assert!(cycles >= 5, "only {cycles} cycles");
+    assert!(
+        ru_at(2) > 0.0 && ru_at(cycles) > 2.0 * ru_at(2),
+        "r_u {} after cycle 2, {} at the end",
+        ru_at(2),
+        ru_at(cycles)
+    );
+}
+
+#[test]
+fn rerun_with_the_same_seed_is_identical_for_any_thread_count() {
+    let a = quick(
+        "steel/A-1",
+        &["--set", "shear.target_strain_pct=0.3", "--threads", "1"],
+    );
+    let b = quick(
+        "steel/A-1",
+        &["--set", "shear.target_strain_pct=0.3", "--threads", "2"],
+    );
+    for file in ["shear.csv", "rings.csv", "consolidation.csv"] {
+        let x = std::fs::read(a.dir.join(file)).unwrap();
+        let y = std::fs::read(b.dir.join(file)).unwrap();
+        assert!(x == y, "{file} differs between reruns");
+    }
+    // and the contract's first columns are there
+    let header: Vec<&String> = a.shear[0].keys().collect();
+    for c in [
+        "time_s",
+        "cycle",
+        "gamma_pct",
+        "tau_kpa",
+        "sigma_v_kpa",
+        "ru",
+    ] {
+        assert!(header.iter().any(|h| *h == c), "shear.csv lacks {c}");
+    }
+    for k in [
+        "particles",
+        "void_ratio_consolidated",
+        "height_m",
+        "sigma_v0_kpa",
+        "steps",
+        "wall_s",
+        "cycles_to_liquefaction",
+        "stopped_because",
+    ] {
+        assert!(a.summary.get(k).is_some(), "summary.json lacks {k}");
+    }
+}

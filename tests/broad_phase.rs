@@ -56,6 +56,59 @@ fn parry_bvh_and_cell_list_give_identical_pairs() {
     assert_eq!(qa, qb);
 }
 
+/// A sliding contact keeps its stored shear force when the Verlet lists are rebuilt.
+#[test]
+fn contact_history_survives_neighbour_list_rebuilds() {
+    use sheardem::engine::{BroadPhaseKind, Engine, Particles, World};
+    use sheardem::scenario::common::ContactSpec;
+    let steel = contact::Material::from_shear_modulus(78.1e9, 0.28, 7830.0).unwrap();
+    let mut p = Particles::default();
+    p.push(Vec3::new(0.0, 0.0, 0.0), 0.005, 7830.0, 0);
+    p.push(Vec3::new(0.0099, 0.0, 0.0), 0.005, 7830.0, 0);
+    p.push(Vec3::new(0.5, 0.0, 0.0), 0.005, 7830.0, 0); // far away
+    p.vel[1] = Vec3::new(0.0, 0.01, 0.0);
+    let spec = ContactSpec {
+        friction: 0.5,
+        ..ContactSpec::default()
+    };
+    let mut w = World {
+        particles: p,
+        walls: Default::default(),
+        interactions: spec.interactions(&[steel], &[]).unwrap(),
+        gravity: Vec3::zeros(),
+        dt: 1e-7,
+        time: 0.0,
+        steps: 0,
+        local_damping: 0.0,
+        glue_velocity: Vec::new(),
+    };
+    for kind in [BroadPhaseKind::Parry, BroadPhaseKind::Cells] {
+        let mut w = w.clone();
+        let mut e = Engine::new(kind, 1e-3);
+        for _ in 0..50 {
+            e.step(&mut w, &mut ()).unwrap();
+        }
+        let before = e.neighbours.pair_history[0].ft;
+        assert!(before.norm() > 0.0);
+        let builds = e.neighbours.builds;
+        e.neighbours.invalidate();
+        // the far particle now moves, so the rebuilt list differs but keeps the pair
+        w.particles.pos[2].x = 0.0205;
+        e.step(&mut w, &mut ()).unwrap();
+        assert_eq!(e.neighbours.builds, builds + 1);
+        let s = (0..e.neighbours.pi.len())
+            .find(|&s| (e.neighbours.pi[s], e.neighbours.pj[s]) == (0, 1))
+            .unwrap();
+        let after = e.neighbours.pair_history[s].ft;
+        // one more increment of k_s v dt on top of the carried force
+        assert!(
+            (after - before).norm() < 0.05 * before.norm(),
+            "{before:?} -> {after:?}"
+        );
+    }
+    let _ = &mut w;
+}
+
 #[test]
 fn ring_contact_through_parry_dispatcher_is_exact() {
     use parry3d_f64::math::{Pose, Vector};

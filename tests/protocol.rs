@@ -169,6 +169,22 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
 }
 
 #[test]
+fn shear_box_scenario_runs_with_rigid_walls() {
+    let r = quick("shear_box/steel-box", &[]);
+    assert_eq!(r.summary["particles"].as_u64(), Some(600));
+    assert_eq!(r.summary["stopped_because"].as_str(), Some("target_strain"));
+    let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
+    assert!(peak > 5.0, "the box transmits shear: peak {peak} kPa");
+    // the walls normal to x ride along: their displacement is half the cap's
+    let (prof, cap) = final_profile(r);
+    let xwall = prof.iter().map(|p| p.1).fold(f64::MIN, f64::max);
+    assert!(
+        (xwall / cap - 0.5).abs() < 0.02,
+        "x-walls moved {xwall} mm for a cap {cap} mm"
+    );
+}
+
+#[test]
 fn rerun_with_the_same_seed_is_identical_for_any_thread_count() {
     let a = quick(
         "steel/A-1",

@@ -654,6 +654,8 @@ fn shear_stage(
         .get(device.bodies.bodies[bottom].walls[0])
         .origin()
         .x;
+    // every wall's x at the start of shear: rings.csv reports displacements from it
+    let wall_x0: Vec<f64> = world.walls.walls.iter().map(|w| w.origin().x).collect();
     let reference = Reference {
         height_m: h0,
         sigma_v0_kpa: sigma_v0,
@@ -757,7 +759,7 @@ fn shear_stage(
                     num(ch.gamma_pct),
                     wall.name.trim_start_matches("ring").to_string(),
                     num((wall.origin().z - bz) * 1e3),
-                    num((wall.origin().x - x0) * 1e3),
+                    num((wall.origin().x - wall_x0[w.0 as usize]) * 1e3),
                 ])?;
                 k += 1;
             }

@@ -19,6 +19,7 @@ pub mod bench;
 pub mod device;
 pub mod effects;
 pub mod engine;
+pub mod lab;
 pub mod measure;
 pub mod output;
 pub mod protocol;

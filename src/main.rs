@@ -51,6 +51,51 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Run a scenario and write only what a laboratory would have measured (strain, shear
+    /// stress, vertical stress, r_u, time, cycle), resampled like a logger, with optional
+    /// relative noise, from a packing seed of its own; FILE.json holds the metadata.
+    ///
+    /// Example: sheardem synth scenarios/quick/steel/A-5.toml --out lab/a5.csv --noise 0.02
+    Synth {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Measured-data CSV to write (its sidecar FILE.json beside it).
+        #[arg(long)]
+        out: PathBuf,
+        /// Override a scenario key, e.g. --set effects.cap_friction.mu=0.4.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Packing seed (default: the scenario's seed + 1000, so the "specimen" differs from the model's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Relative Gaussian noise on the stresses, e.g. 0.02.
+        #[arg(long, default_value_t = 0.0)]
+        noise: f64,
+        /// Logged points over the test.
+        #[arg(long, default_value_t = 300)]
+        points: usize,
+        /// Overwrite existing files.
+        #[arg(long)]
+        force: bool,
+        /// No progress lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Error of a simulation against measurements: overall, per channel (tau, sigma_v, ru),
+    /// per feature, and the strain ranges where each channel fails most.
+    ///
+    /// Example: sheardem compare --measured lab/a5.csv --simulated out/A-5 --json
+    Compare {
+        /// Measured-data CSV (gamma_pct,tau_kpa,sigma_v_kpa[,time_s,cycle,ru]).
+        #[arg(long)]
+        measured: PathBuf,
+        /// A run directory (its shear.csv) or a CSV with the same columns.
+        #[arg(long)]
+        simulated: PathBuf,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+    },
     /// List the catalogue of physical effects: parameters, units, defaults, ranges, physics
     /// and signature in the measurements.
     ///
@@ -93,7 +138,8 @@ fn main() -> ExitCode {
     // starts on a worker instead of being handed over from the main thread.
     let threads = match &cli.command {
         Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
-        Command::Effects { .. } => Some(1),
+        Command::Effects { .. } | Command::Compare { .. } => Some(1),
+        Command::Synth { .. } => None,
     };
     let result = match pool(threads) {
         Ok(pool) => pool.install(|| run(cli)),
@@ -185,6 +231,101 @@ fn run(cli: Cli) -> Result<()> {
                             dir.display()
                         );
                     }
+                }
+            }
+            Ok(())
+        }
+        Command::Synth {
+            scenario: path,
+            out,
+            set,
+            seed,
+            noise,
+            points,
+            force,
+            quiet,
+        } => {
+            if points < 2 {
+                bail!("--points {points}: at least 2 are needed");
+            }
+            if out.exists() && !force {
+                bail!("{} exists; pass --force to overwrite it", out.display());
+            }
+            let Scenario::Shear(mut s) = scenario::load(&path, &set)? else {
+                bail!("{}: synth needs a simple_shear scenario", path.display());
+            };
+            let effects = sheardem::protocol::shear_test::prepare_scenario(&mut s)?;
+            let cyclic = s.shear.mode == "cyclic";
+            let csr = s.shear.csr;
+            let seed = seed.unwrap_or(s.seed + 1000);
+            let run_dir = out.with_extension("run");
+            sheardem::output::prepare_dir(&run_dir, true)?;
+            let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+            let run = sheardem::protocol::shear_test::ShearRun {
+                scenario: *s,
+                scenario_dir: &scenario_dir,
+                out: &run_dir,
+                seed: Some(seed),
+                progress: sheardem::protocol::progress::Progress::new(quiet),
+            };
+            sheardem::protocol::shear_test::run(run, effects)?;
+            let samples = sheardem::lab::synth::read_run(&run_dir)?;
+            let logged = sheardem::lab::synth::logger(&samples, points, noise, seed)?;
+            let meta = sheardem::lab::synth::metadata(&run_dir, cyclic, csr)?;
+            if let Some(parent) = out.parent() {
+                if !parent.as_os_str().is_empty() {
+                    std::fs::create_dir_all(parent)?;
+                }
+            }
+            sheardem::lab::measured::write(&out, &logged, &meta)?;
+            std::fs::remove_dir_all(&run_dir).ok();
+            println!(
+                "{}: {} logged points (seed {seed}, noise {noise}) in {} and {}",
+                path.display(),
+                logged.len(),
+                out.display(),
+                sheardem::lab::measured::sidecar(&out).display()
+            );
+            Ok(())
+        }
+        Command::Compare {
+            measured,
+            simulated,
+            json,
+        } => {
+            let m = sheardem::lab::measured::read(&measured)?;
+            let samples = sheardem::lab::synth::read_run(&simulated)?;
+            let s = sheardem::lab::measured::Measured {
+                samples,
+                meta: m.meta.clone(),
+            };
+            let c = sheardem::lab::compare::compare(&m, &s);
+            if c.samples_compared == 0 {
+                bail!(
+                    "no measured sample lies inside the simulated strain range; is {} the right run?",
+                    simulated.display()
+                );
+            }
+            if json {
+                println!("{}", serde_json::to_string(&c)?);
+            } else {
+                println!(
+                    "error {:.4} (tau {:.4}, sigma_v {:.4}, ru {:.4}) over {} samples",
+                    c.error, c.channels.tau, c.channels.sigma_v, c.channels.ru, c.samples_compared
+                );
+                for f in &c.features {
+                    let v = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
+                    println!(
+                        "  {:<34} measured {:>10}  simulated {:>10}  {}",
+                        f.name,
+                        v(f.measured),
+                        v(f.simulated),
+                        f.rel_error
+                            .map_or(String::new(), |r| format!("{:+.0} %", 100.0 * r))
+                    );
+                }
+                for f in &c.fails_at {
+                    println!("  fails: {}", f.note);
                 }
             }
             Ok(())

@@ -4,6 +4,7 @@ mod common;
 mod broad_phase;
 mod device;
 mod free_form;
+mod lab;
 mod protocol;
 mod ringpack;
 mod specimen;

@@ -1,0 +1,418 @@
+//! How far a simulation is from the measurements, and where.
+//!
+//! **The error.** Simulated channels are aligned with the measured samples (on strain for a
+//! monotonic test; on cycle and position within the cycle for a cyclic one). For each channel
+//! c in (tau, sigma'_v, r_u): e_c = RMS(sim - meas) / scale_c, with scale_c the measured
+//! range of the channel, at least 1 % of sigma'_v0 for the stresses and 0.01 for r_u. The
+//! error is the mean of the three: dimensionless, independent of units and stress level, 0 for
+//! a perfect match. `compare`, `diagnose` and `calibrate` all use it.
+use super::measured::{Measured, Sample};
+use serde::Serialize;
+
+/// A channel's name.
+pub const CHANNELS: [&str; 3] = ["tau", "sigma_v", "ru"];
+
+/// A feature of the curves.
+#[derive(Debug, Clone, Serialize)]
+pub struct Feature {
+    /// Name.
+    pub name: String,
+    /// Measured value.
+    pub measured: Option<f64>,
+    /// Simulated value.
+    pub simulated: Option<f64>,
+    /// (sim - meas) / |meas|, when both exist and meas is not ~0.
+    pub rel_error: Option<f64>,
+}
+
+/// A strain range where a channel's misfit is largest.
+#[derive(Debug, Clone, Serialize)]
+pub struct Failure {
+    /// Channel.
+    pub channel: String,
+    /// Start of the range (%).
+    pub gamma_from_pct: f64,
+    /// End of the range (%).
+    pub gamma_to_pct: f64,
+    /// In words.
+    pub note: String,
+}
+
+/// Per-channel errors.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ChannelErrors {
+    /// Shear stress.
+    pub tau: f64,
+    /// Vertical effective stress.
+    pub sigma_v: f64,
+    /// Pore pressure ratio.
+    pub ru: f64,
+}
+
+/// The comparison.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// The scale-free error (see the module documentation).
+    pub error: f64,
+    /// Per channel.
+    pub channels: ChannelErrors,
+    /// Features.
+    pub features: Vec<Feature>,
+    /// Where each channel fails most.
+    pub fails_at: Vec<Failure>,
+    /// Measured samples compared (those inside the simulated range).
+    pub samples_compared: usize,
+    /// Residuals (sim - meas) per channel at each compared sample, with its strain.
+    #[serde(skip)]
+    pub residuals: Vec<(f64, [f64; 3], [f64; 3])>,
+}
+
+fn channel(m: &Measured, s: &Sample, c: usize) -> f64 {
+    match c {
+        0 => s.tau_kpa,
+        1 => s.sigma_v_kpa,
+        _ => m.ru(s),
+    }
+}
+
+/// Simulated values at each measured sample: (gamma, sim[3], meas[3]).
+fn align(meas: &Measured, sim: &Measured) -> Vec<(f64, [f64; 3], [f64; 3])> {
+    let mut out = Vec::new();
+    if meas.is_cyclic() {
+        // position within each cycle by sample index
+        let groups = |m: &Measured| {
+            let mut g: std::collections::BTreeMap<u32, Vec<Sample>> = Default::default();
+            for s in &m.samples {
+                g.entry(s.cycle).or_default().push(*s);
+            }
+            g
+        };
+        let (gm, gs) = (groups(meas), groups(sim));
+        let last_sim = *sim.samples.last().unwrap();
+        for (c, rows) in &gm {
+            for (k, s) in rows.iter().enumerate() {
+                let f = if rows.len() > 1 {
+                    k as f64 / (rows.len() - 1) as f64
+                } else {
+                    0.0
+                };
+                let v = match gs.get(c) {
+                    Some(srows) => {
+                        let x = f * (srows.len() - 1) as f64;
+                        let i = (x.floor() as usize).min(srows.len() - 1);
+                        let j = (i + 1).min(srows.len() - 1);
+                        let w = x - i as f64;
+                        let pick = |ch: usize| {
+                            channel(sim, &srows[i], ch) * (1.0 - w)
+                                + channel(sim, &srows[j], ch) * w
+                        };
+                        [pick(0), pick(1), pick(2)]
+                    }
+                    None => [
+                        channel(sim, &last_sim, 0),
+                        channel(sim, &last_sim, 1),
+                        channel(sim, &last_sim, 2),
+                    ],
+                };
+                out.push((
+                    s.gamma_pct,
+                    v,
+                    [
+                        channel(meas, s, 0),
+                        channel(meas, s, 1),
+                        channel(meas, s, 2),
+                    ],
+                ));
+            }
+        }
+        return out;
+    }
+    let ss = &sim.samples;
+    let gmax = ss.iter().map(|s| s.gamma_pct).fold(f64::MIN, f64::max);
+    let mut k = 0;
+    for s in &meas.samples {
+        let g = s.gamma_pct;
+        if g > gmax || g < ss[0].gamma_pct {
+            continue;
+        }
+        while k + 2 < ss.len() && ss[k + 1].gamma_pct < g {
+            k += 1;
+        }
+        let (a, b) = (&ss[k], &ss[(k + 1).min(ss.len() - 1)]);
+        let w = if b.gamma_pct > a.gamma_pct {
+            ((g - a.gamma_pct) / (b.gamma_pct - a.gamma_pct)).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let v = |c: usize| channel(sim, a, c) * (1.0 - w) + channel(sim, b, c) * w;
+        out.push((
+            g,
+            [v(0), v(1), v(2)],
+            [
+                channel(meas, s, 0),
+                channel(meas, s, 1),
+                channel(meas, s, 2),
+            ],
+        ));
+    }
+    out
+}
+
+fn scales(meas: &Measured) -> [f64; 3] {
+    let s0 = meas.sigma_v0().abs().max(1e-9);
+    let mut out = [0.0; 3];
+    for (c, o) in out.iter_mut().enumerate() {
+        let vals: Vec<f64> = meas.samples.iter().map(|s| channel(meas, s, c)).collect();
+        let range = vals.iter().copied().fold(f64::MIN, f64::max)
+            - vals.iter().copied().fold(f64::MAX, f64::min);
+        let floor = if c == 2 { 0.01 } else { 0.01 * s0 };
+        *o = range.max(floor);
+    }
+    out
+}
+
+/// Compare a simulation with measurements.
+pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
+    let aligned = align(meas, sim);
+    let sc = scales(meas);
+    let mut e = [0.0; 3];
+    for (_, s, m) in &aligned {
+        for c in 0..3 {
+            e[c] += (s[c] - m[c]).powi(2);
+        }
+    }
+    let n = aligned.len().max(1) as f64;
+    for c in 0..3 {
+        e[c] = (e[c] / n).sqrt() / sc[c];
+    }
+    if aligned.is_empty() {
+        e = [f64::INFINITY; 3];
+    }
+    let features = if meas.is_cyclic() {
+        cyclic_features(meas, sim)
+    } else {
+        monotonic_features(meas, sim)
+    };
+    Comparison {
+        error: (e[0] + e[1] + e[2]) / 3.0,
+        channels: ChannelErrors {
+            tau: e[0],
+            sigma_v: e[1],
+            ru: e[2],
+        },
+        features,
+        fails_at: fails_at(&aligned, &sc),
+        samples_compared: aligned.len(),
+        residuals: aligned,
+    }
+}
+
+fn feature(name: &str, m: Option<f64>, s: Option<f64>) -> Feature {
+    let rel = match (m, s) {
+        (Some(m), Some(s)) if m.abs() > 1e-9 => Some((s - m) / m.abs()),
+        _ => None,
+    };
+    Feature {
+        name: name.into(),
+        measured: m,
+        simulated: s,
+        rel_error: rel,
+    }
+}
+
+/// Value of channel c at strain g (linear interpolation), if inside the data.
+fn at(m: &Measured, g: f64, c: usize) -> Option<f64> {
+    let s = &m.samples;
+    for w in s.windows(2) {
+        if w[0].gamma_pct <= g && g <= w[1].gamma_pct && w[1].gamma_pct > w[0].gamma_pct {
+            let t = (g - w[0].gamma_pct) / (w[1].gamma_pct - w[0].gamma_pct);
+            return Some(channel(m, &w[0], c) * (1.0 - t) + channel(m, &w[1], c) * t);
+        }
+    }
+    None
+}
+
+fn monotonic_features(meas: &Measured, sim: &Measured) -> Vec<Feature> {
+    let mut f = Vec::new();
+    for (name, m) in [("measured", meas), ("simulated", sim)] {
+        let _ = (name, m);
+    }
+    let both = |g: &dyn Fn(&Measured) -> Option<f64>| (g(meas), g(sim));
+    let (a, b) = both(&|m| at(m, 0.1, 0).map(|t| t / 0.001));
+    f.push(feature("secant_modulus_0.1pct_kpa", a, b));
+    let peak = |m: &Measured| {
+        m.samples
+            .iter()
+            .max_by(|x, y| x.tau_kpa.total_cmp(&y.tau_kpa))
+            .map(|s| (s.tau_kpa, s.gamma_pct))
+    };
+    let (pm, ps) = (peak(meas), peak(sim));
+    f.push(feature("tau_peak_kpa", pm.map(|p| p.0), ps.map(|p| p.0)));
+    f.push(feature(
+        "gamma_at_peak_pct",
+        pm.map(|p| p.1),
+        ps.map(|p| p.1),
+    ));
+    let post_min = |m: &Measured, p: Option<(f64, f64)>| {
+        let p = p?;
+        m.samples
+            .iter()
+            .filter(|s| s.gamma_pct > p.1)
+            .map(|s| s.tau_kpa)
+            .reduce(f64::min)
+    };
+    f.push(feature(
+        "tau_post_peak_min_kpa",
+        post_min(meas, pm),
+        post_min(sim, ps),
+    ));
+    let pt = |m: &Measured| {
+        let s = m
+            .samples
+            .iter()
+            .max_by(|x, y| m.ru(x).total_cmp(&m.ru(y)))?;
+        (m.ru(s) > 0.0 && s.gamma_pct < m.samples.last()?.gamma_pct).then_some(s.gamma_pct)
+    };
+    f.push(feature("phase_transformation_gamma_pct", pt(meas), pt(sim)));
+    for g in [5.0, 10.0] {
+        let ratio = |m: &Measured| Some(at(m, g, 0)? / at(m, g, 1)?);
+        f.push(feature(
+            &format!("stress_ratio_{g:.0}pct"),
+            ratio(meas),
+            ratio(sim),
+        ));
+        f.push(feature(
+            &format!("ru_{g:.0}pct"),
+            at(meas, g, 2),
+            at(sim, g, 2),
+        ));
+    }
+    f
+}
+
+fn cyclic_features(meas: &Measured, sim: &Measured) -> Vec<Feature> {
+    let mut f = Vec::new();
+    let liq = |m: &Measured| {
+        m.samples
+            .iter()
+            .find(|s| s.gamma_pct.abs() >= 3.75)
+            .map(|s| (s.cycle + 1) as f64)
+    };
+    f.push(feature("cycles_to_liquefaction", liq(meas), liq(sim)));
+    let cycles = meas.samples.iter().map(|s| s.cycle).max().unwrap_or(0);
+    for c in 0..=cycles {
+        let ru_end = |m: &Measured| {
+            m.samples
+                .iter()
+                .filter(|s| s.cycle == c)
+                .map(|s| m.ru(s))
+                .reduce(f64::max)
+        };
+        f.push(feature(
+            &format!("ru_cycle_{}", c + 1),
+            ru_end(meas),
+            ru_end(sim),
+        ));
+        let modulus = |m: &Measured| {
+            let rows: Vec<&Sample> = m.samples.iter().filter(|s| s.cycle == c).collect();
+            let (tmax, tmin) = rows.iter().fold((f64::MIN, f64::MAX), |a, s| {
+                (a.0.max(s.tau_kpa), a.1.min(s.tau_kpa))
+            });
+            let (gmax, gmin) = rows.iter().fold((f64::MIN, f64::MAX), |a, s| {
+                (a.0.max(s.gamma_pct), a.1.min(s.gamma_pct))
+            });
+            (rows.len() > 1 && gmax > gmin).then(|| (tmax - tmin) / ((gmax - gmin) / 100.0))
+        };
+        f.push(feature(
+            &format!("modulus_cycle_{}_kpa", c + 1),
+            modulus(meas),
+            modulus(sim),
+        ));
+    }
+    f
+}
+
+/// For each channel, the strain range where the misfit is largest, in words.
+fn fails_at(aligned: &[(f64, [f64; 3], [f64; 3])], sc: &[f64; 3]) -> Vec<Failure> {
+    if aligned.len() < 4 {
+        return Vec::new();
+    }
+    let gmin = aligned.iter().map(|a| a.0).fold(f64::MAX, f64::min);
+    let gmax = aligned.iter().map(|a| a.0).fold(f64::MIN, f64::max);
+    let bins = 10usize;
+    let width = ((gmax - gmin) / bins as f64).max(1e-12);
+    let mut out = Vec::new();
+    for c in 0..3 {
+        // mean signed residual and mean |meas| per bin
+        let mut res = vec![(0.0, 0.0, 0usize); bins];
+        for (g, s, m) in aligned {
+            let b = (((g - gmin) / width) as usize).min(bins - 1);
+            res[b].0 += s[c] - m[c];
+            res[b].1 += m[c].abs();
+            res[b].2 += 1;
+        }
+        let score: Vec<f64> = res
+            .iter()
+            .map(|r| {
+                if r.2 > 0 {
+                    (r.0 / r.2 as f64).abs() / sc[c]
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let best = score.iter().copied().fold(0.0, f64::max);
+        if best < 0.05 {
+            continue;
+        }
+        let worst = score.iter().position(|&x| x == best).unwrap();
+        let sign = res[worst].0.signum();
+        // grow the range over neighbouring bins with the same sign and at least half the misfit
+        let keep = |b: usize| score[b] >= 0.5 * best && res[b].0.signum() == sign && res[b].2 > 0;
+        let (mut lo, mut hi) = (worst, worst);
+        while lo > 0 && keep(lo - 1) {
+            lo -= 1;
+        }
+        while hi + 1 < bins && keep(hi + 1) {
+            hi += 1;
+        }
+        let (sum, mag, n) = res[lo..=hi]
+            .iter()
+            .fold((0.0, 0.0, 0), |a, r| (a.0 + r.0, a.1 + r.1, a.2 + r.2));
+        let rel = if mag > 1e-12 {
+            100.0 * (sum / n as f64).abs() / (mag / n as f64)
+        } else {
+            0.0
+        };
+        let (from, to) = (gmin + lo as f64 * width, gmin + (hi + 1) as f64 * width);
+        let high = sign > 0.0;
+        let early = to <= gmin + 0.3 * (gmax - gmin);
+        let why = match (c, high, early) {
+            (0, true, true) => "too stiff at small strain",
+            (0, true, false) => "peak or residual strength too high",
+            (0, false, true) => "too soft at small strain",
+            (0, false, false) => "too weak at large strain",
+            (1, true, _) => "too dilative (sigma'_v stays too high)",
+            (1, false, _) => "too contractive (sigma'_v drops too far)",
+            (_, true, _) => "pore pressure builds too fast",
+            (_, false, _) => "pore pressure builds too slowly",
+        };
+        let name = CHANNELS[c];
+        let amount = if c == 2 {
+            format!("by {:.2}", (sum / n as f64).abs())
+        } else {
+            format!("by {rel:.0} %")
+        };
+        out.push(Failure {
+            channel: name.into(),
+            gamma_from_pct: from,
+            gamma_to_pct: to,
+            note: format!(
+                "{name} too {} {amount} from {from:.2} % to {to:.2} %: {why}",
+                if high { "high" } else { "low" }
+            ),
+        });
+    }
+    out.sort_by(|a, b| a.channel.cmp(&b.channel));
+    out
+}

@@ -1,0 +1,214 @@
+//! Measured data: CSV with `gamma_pct,tau_kpa,sigma_v_kpa` (required) and `time_s`, `cycle`,
+//! `ru` (optional), rows in test order, blank lines and `#` comments allowed; an optional
+//! sidecar `FILE.json` with the test's metadata. Bad rows are reported by line number.
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One logged sample.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Sample {
+    /// Time (s), if logged.
+    pub time_s: Option<f64>,
+    /// Cycle number (0 for monotonic).
+    pub cycle: u32,
+    /// Shear strain (%).
+    pub gamma_pct: f64,
+    /// Shear stress (kPa).
+    pub tau_kpa: f64,
+    /// Vertical effective stress (kPa).
+    pub sigma_v_kpa: f64,
+    /// Pore pressure ratio, if logged.
+    pub ru: Option<f64>,
+}
+
+/// The sidecar's metadata.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Metadata {
+    /// `monotonic` or `cyclic`.
+    pub test: Option<String>,
+    /// sigma'_v0 (kPa).
+    pub sigma_v0_kpa: Option<f64>,
+    /// Void ratio after consolidation.
+    pub void_ratio: Option<f64>,
+    /// Cyclic stress ratio.
+    pub csr: Option<f64>,
+    /// Height after consolidation (m).
+    pub height_m: Option<f64>,
+}
+
+/// A measured test.
+#[derive(Debug, Clone)]
+pub struct Measured {
+    /// The samples in test order.
+    pub samples: Vec<Sample>,
+    /// Metadata from the sidecar (empty when there is none).
+    pub meta: Metadata,
+}
+
+impl Measured {
+    /// Whether the test is cyclic (sidecar, else any cycle > 0 or strain reversal).
+    pub fn is_cyclic(&self) -> bool {
+        match self.meta.test.as_deref() {
+            Some("cyclic") => true,
+            Some(_) => false,
+            None => self.samples.iter().any(|s| s.cycle > 0),
+        }
+    }
+    /// sigma'_v0: the sidecar's, else the first sample's.
+    pub fn sigma_v0(&self) -> f64 {
+        self.meta
+            .sigma_v0_kpa
+            .unwrap_or(self.samples[0].sigma_v_kpa)
+    }
+    /// r_u of a sample: logged, else from sigma'_v.
+    pub fn ru(&self, s: &Sample) -> f64 {
+        s.ru.unwrap_or((self.sigma_v0() - s.sigma_v_kpa) / self.sigma_v0())
+    }
+}
+
+/// The sidecar path of a CSV: same stem, `.json`.
+pub fn sidecar(csv: &Path) -> PathBuf {
+    csv.with_extension("json")
+}
+
+/// Read a measured CSV (and its sidecar, if present).
+pub fn read(path: &Path) -> Result<Measured> {
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("cannot read measured data {}", path.display()))?;
+    let samples = parse(&text).with_context(|| format!("measured data {}", path.display()))?;
+    let side = sidecar(path);
+    let meta = if side.exists() {
+        let t = std::fs::read_to_string(&side)
+            .with_context(|| format!("cannot read {}", side.display()))?;
+        serde_json::from_str(&t)
+            .with_context(|| format!("{}: invalid sidecar JSON", side.display()))?
+    } else {
+        Metadata::default()
+    };
+    if let Some(t) = &meta.test {
+        if t != "monotonic" && t != "cyclic" {
+            bail!(
+                "{}: test = \"{t}\" must be \"monotonic\" or \"cyclic\"",
+                side.display()
+            );
+        }
+    }
+    let m = Measured { samples, meta };
+    if !m.is_cyclic() {
+        for w in m.samples.windows(2) {
+            if w[1].gamma_pct < w[0].gamma_pct - 1e-12 {
+                bail!(
+                    "{}: strain decreases from {} % to {} % in a monotonic test (rows must be in test order; \
+                     mark a cyclic test with a `cycle` column or a sidecar `\"test\": \"cyclic\"`)",
+                    path.display(),
+                    w[0].gamma_pct,
+                    w[1].gamma_pct
+                );
+            }
+        }
+    }
+    Ok(m)
+}
+
+/// Parse measured CSV text.
+pub fn parse(text: &str) -> Result<Vec<Sample>> {
+    let mut header: Option<Vec<String>> = None;
+    let mut idx: [Option<usize>; 6] = [None; 6];
+    const NAMES: [&str; 6] = [
+        "gamma_pct",
+        "tau_kpa",
+        "sigma_v_kpa",
+        "time_s",
+        "cycle",
+        "ru",
+    ];
+    let mut out = Vec::new();
+    for (n, raw) in text.lines().enumerate() {
+        let line_no = n + 1;
+        let line = raw.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let Some(h) = &header else {
+            let h: Vec<String> = fields.iter().map(|s| s.to_string()).collect();
+            for (k, name) in NAMES.iter().enumerate() {
+                idx[k] = h.iter().position(|c| c == name);
+            }
+            for (k, name) in NAMES.iter().enumerate().take(3) {
+                if idx[k].is_none() {
+                    bail!(
+                        "line {line_no}: the header lacks the required column `{name}` (has: {})",
+                        h.join(", ")
+                    );
+                }
+            }
+            header = Some(h);
+            continue;
+        };
+        if fields.len() != h.len() {
+            bail!(
+                "line {line_no}: {} fields, the header has {}",
+                fields.len(),
+                h.len()
+            );
+        }
+        let get = |k: usize| -> Result<Option<f64>> {
+            let Some(i) = idx[k] else { return Ok(None) };
+            let s = fields[i];
+            if s.is_empty() && k >= 3 {
+                return Ok(None);
+            }
+            let v: f64 = s
+                .parse()
+                .with_context(|| format!("line {line_no}: {} = `{s}` is not a number", NAMES[k]))?;
+            if !v.is_finite() {
+                bail!("line {line_no}: {} = {s} is not finite", NAMES[k]);
+            }
+            Ok(Some(v))
+        };
+        let cycle = match get(4)? {
+            None => 0,
+            Some(c) if c >= 0.0 && c.fract() == 0.0 => c as u32,
+            Some(c) => bail!("line {line_no}: cycle = {c} must be a whole number >= 0"),
+        };
+        out.push(Sample {
+            time_s: get(3)?,
+            cycle,
+            gamma_pct: get(0)?.unwrap(),
+            tau_kpa: get(1)?.unwrap(),
+            sigma_v_kpa: get(2)?.unwrap(),
+            ru: get(5)?,
+        });
+    }
+    if header.is_none() {
+        bail!("the file is empty (no header)");
+    }
+    if out.len() < 2 {
+        bail!("at least two data rows are needed, found {}", out.len());
+    }
+    Ok(out)
+}
+
+/// Write samples and their sidecar.
+pub fn write(path: &Path, samples: &[Sample], meta: &Metadata) -> Result<()> {
+    let mut s = String::from("time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru\n");
+    for x in samples {
+        s += &format!(
+            "{},{},{},{},{},{}\n",
+            x.time_s.map_or(String::new(), |t| format!("{t:e}")),
+            x.cycle,
+            x.gamma_pct,
+            x.tau_kpa,
+            x.sigma_v_kpa,
+            x.ru.map_or(String::new(), |r| format!("{r}"))
+        );
+    }
+    crate::output::write_atomic(path, s.as_bytes())?;
+    crate::output::write_atomic(
+        &sidecar(path),
+        serde_json::to_string_pretty(meta)?.as_bytes(),
+    )
+}

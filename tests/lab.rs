@@ -1,0 +1,201 @@
+//! The lab workflow: measured-data files, synth and compare.
+use crate::common::*;
+use sheardem::lab::compare::compare;
+use sheardem::lab::measured::{parse, Measured, Metadata};
+
+/// A monotonic test: tau rising to a peak at 2 % then softening; sigma'_v falling.
+fn curve(scale_tau: impl Fn(f64) -> f64, stress: f64) -> String {
+    let mut s = String::from("# synthetic test curve\ngamma_pct,tau_kpa,sigma_v_kpa\n");
+    for k in 0..=200 {
+        let g = k as f64 * 0.05;
+        let tau = 60.0 * (g / 2.0) * (1.0 - g / 2.0).exp() * scale_tau(g);
+        let sv = 400.0 - 15.0 * g;
+        s += &format!("{g},{},{}\n", tau * stress, sv * stress);
+    }
+    s
+}
+
+fn measured(text: &str) -> Measured {
+    Measured {
+        samples: parse(text).unwrap(),
+        meta: Metadata::default(),
+    }
+}
+
+#[test]
+fn identical_curves_have_zero_error() {
+    let m = measured(&curve(|_| 1.0, 1.0));
+    let c = compare(&m, &m);
+    assert_eq!(c.error, 0.0);
+    assert!(c.fails_at.is_empty());
+    let peak = c
+        .features
+        .iter()
+        .find(|f| f.name == "tau_peak_kpa")
+        .unwrap();
+    assert!((peak.measured.unwrap() - 60.0).abs() < 1e-9);
+    assert_eq!(peak.rel_error, Some(0.0));
+}
+
+#[test]
+fn misfit_is_located_and_described() {
+    let m = measured(&curve(|_| 1.0, 1.0));
+    let s = measured(&curve(
+        |g| if (2.0..4.0).contains(&g) { 1.3 } else { 1.0 },
+        1.0,
+    ));
+    let c = compare(&m, &s);
+    assert!(c.error > 0.0 && c.channels.sigma_v == 0.0);
+    let f = c
+        .fails_at
+        .iter()
+        .find(|f| f.channel == "tau")
+        .expect("tau fails somewhere");
+    assert!(f.gamma_from_pct >= 1.5 && f.gamma_to_pct <= 4.6, "{f:?}");
+    assert!(f.note.contains("tau too high by 30 %"), "{}", f.note);
+    let peak = c
+        .features
+        .iter()
+        .find(|f| f.name == "tau_peak_kpa")
+        .unwrap();
+    assert!((peak.rel_error.unwrap() - 0.3).abs() < 0.01);
+}
+
+#[test]
+fn error_is_scale_free() {
+    let m = measured(&curve(|_| 1.0, 1.0));
+    let s = measured(&curve(|g| 1.0 + 0.02 * g, 1.0));
+    let m10 = measured(&curve(|_| 1.0, 10.0));
+    let s10 = measured(&curve(|g| 1.0 + 0.02 * g, 10.0));
+    let (a, b) = (compare(&m, &s).error, compare(&m10, &s10).error);
+    assert!(a > 0.0 && ((a - b) / a).abs() < 1e-9, "{a} vs {b}");
+}
+
+#[test]
+fn bad_measured_files_are_refused_by_line() {
+    let t = tmp();
+    let sim = write(t.path(), "sim.csv", &curve(|_| 1.0, 1.0));
+    let cases = [
+        (
+            "missing.csv",
+            "gamma_pct,tau_kpa\n0,1\n1,2\n".to_string(),
+            "sigma_v_kpa",
+        ),
+        (
+            "nan.csv",
+            "gamma_pct,tau_kpa,sigma_v_kpa\n0,1,400\n0.1,NaN,399\n".to_string(),
+            "line 3",
+        ),
+        (
+            "text.csv",
+            "gamma_pct,tau_kpa,sigma_v_kpa\n0,1,400\n0.1,abc,399\n".to_string(),
+            "line 3",
+        ),
+        (
+            "order.csv",
+            "gamma_pct,tau_kpa,sigma_v_kpa\n0,1,400\n0.5,2,399\n0.2,3,398\n".to_string(),
+            "decreases",
+        ),
+        ("empty.csv", String::new(), "empty"),
+        (
+            "short.csv",
+            "gamma_pct,tau_kpa,sigma_v_kpa\n0,1,400\n0.1,2\n".to_string(),
+            "line 3",
+        ),
+    ];
+    for (name, text, needle) in cases {
+        let p = write(t.path(), name, &text);
+        let o = sheardem(&[
+            "compare",
+            "--measured",
+            p.to_str().unwrap(),
+            "--simulated",
+            sim.to_str().unwrap(),
+        ]);
+        assert!(!o.status.success(), "{name} should fail");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(needle) && err.contains(name), "{name}: {err}");
+    }
+    // a cyclic file may go back and forth when its sidecar says so
+    let p = write(
+        t.path(),
+        "cyc.csv",
+        "cycle,gamma_pct,tau_kpa,sigma_v_kpa\n0,0,1,400\n0,0.5,2,399\n1,0.2,3,398\n",
+    );
+    write(
+        t.path(),
+        "cyc.json",
+        r#"{"test": "cyclic", "sigma_v0_kpa": 400}"#,
+    );
+    sheardem_ok(&[
+        "compare",
+        "--measured",
+        p.to_str().unwrap(),
+        "--simulated",
+        sim.to_str().unwrap(),
+        "--json",
+    ]);
+}
+
+#[test]
+fn synth_writes_lab_channels_that_compare_reads() {
+    let t = tmp();
+    let lab = t.path().join("lab.csv");
+    sheardem_ok(&[
+        "synth",
+        "scenarios/quick/shear_box/steel-box.toml",
+        "--out",
+        lab.to_str().unwrap(),
+        "--noise",
+        "0.02",
+        "--points",
+        "120",
+        "--quiet",
+    ]);
+    let rows = read_csv(&lab);
+    assert_eq!(rows.len(), 120);
+    for c in [
+        "time_s",
+        "cycle",
+        "gamma_pct",
+        "tau_kpa",
+        "sigma_v_kpa",
+        "ru",
+    ] {
+        assert!(rows[0].contains_key(c), "missing {c}");
+    }
+    assert!(!rows[0].contains_key("k"), "only laboratory channels");
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.path().join("lab.json")).unwrap()).unwrap();
+    assert_eq!(meta["test"].as_str(), Some("monotonic"));
+    assert!(meta["sigma_v0_kpa"].as_f64().unwrap() > 100.0);
+    // the model run (the scenario's own seed) against the "laboratory" (another packing)
+    let run = t.path().join("model");
+    sheardem_ok(&[
+        "run",
+        "scenarios/quick/shear_box/steel-box.toml",
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let out = sheardem_ok(&[
+        "compare",
+        "--measured",
+        lab.to_str().unwrap(),
+        "--simulated",
+        run.to_str().unwrap(),
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let e = v["error"].as_f64().unwrap();
+    assert!(e > 0.0 && e < 1.0, "error {e}");
+    for k in ["tau", "sigma_v", "ru"] {
+        assert!(v["channels"][k].as_f64().is_some());
+    }
+    assert!(v["features"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|f| f.get("rel_error").is_some()));
+    assert!(v["fails_at"].is_array());
+}

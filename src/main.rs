@@ -96,6 +96,74 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Which physical effect the model most likely lacks: runs the scenario as it is, probes
+    /// every catalogue effect it lacks (in parallel), and ranks them by the share of the error
+    /// they remove, with a parameter estimate and the reason in words.
+    ///
+    /// Example: sheardem diagnose scenarios/quick/steel/A-1.toml --measured lab/a5.csv --out out/diag
+    Diagnose {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Measured-data CSV.
+        #[arg(long)]
+        measured: PathBuf,
+        /// Output directory for the probe runs and diagnose.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Packing seed of the model.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// No progress lines.
+        #[arg(long)]
+        quiet: bool,
+    },
+    /// Add an effect and fit its parameter to the measurements; prints the error at every
+    /// iteration and reports the error before and after.
+    ///
+    /// Example: sheardem calibrate scenarios/quick/steel/A-1.toml --measured lab/a5.csv --with cap_friction
+    Calibrate {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Measured-data CSV.
+        #[arg(long)]
+        measured: PathBuf,
+        /// Effect to add and fit (see `sheardem effects`).
+        #[arg(long = "with")]
+        with: String,
+        /// Output directory for the runs and calibrate.json.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Override a scenario key.
+        #[arg(long = "set", value_name = "KEY=VALUE")]
+        set: Vec<String>,
+        /// Start value of the parameter (e.g. diagnose's estimate).
+        #[arg(long)]
+        start: Option<f64>,
+        /// Runs of the search.
+        #[arg(long, default_value_t = 8)]
+        iterations: usize,
+        /// Packing seed of the model.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Print one JSON object.
+        #[arg(long)]
+        json: bool,
+        /// No progress lines.
+        #[arg(long)]
+        quiet: bool,
+    },
     /// List the catalogue of physical effects: parameters, units, defaults, ranges, physics
     /// and signature in the measurements.
     ///
@@ -137,7 +205,10 @@ fn main() -> ExitCode {
     // The whole command runs inside the worker pool, so that each parallel section of a step
     // starts on a worker instead of being handed over from the main thread.
     let threads = match &cli.command {
-        Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
+        Command::Run { threads, .. }
+        | Command::Bench { threads, .. }
+        | Command::Diagnose { threads, .. }
+        | Command::Calibrate { threads, .. } => *threads,
         Command::Effects { .. } | Command::Compare { .. } => Some(1),
         Command::Synth { .. } => None,
     };
@@ -330,6 +401,106 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
+        Command::Diagnose {
+            scenario: path,
+            measured,
+            out,
+            set,
+            seed,
+            threads: _,
+            json,
+            quiet,
+        } => {
+            let study = study(&path, &measured, out, &set, seed, quiet || json, "diagnose")?;
+            let d = sheardem::lab::diagnose::diagnose(&study)?;
+            sheardem::output::write_atomic(
+                &study.work.join("diagnose.json"),
+                serde_json::to_string_pretty(&d)?.as_bytes(),
+            )?;
+            if json {
+                println!("{}", serde_json::to_string(&d)?);
+            } else {
+                println!("baseline error {:.4}; {}", d.baseline_error, d.verdict);
+                for r in &d.ranking {
+                    let est: Vec<String> = r
+                        .estimate
+                        .iter()
+                        .map(|(k, v)| format!("{k} = {v:.4}"))
+                        .collect();
+                    println!(
+                        "  {:<26} explains {:>3.0} %  {}",
+                        r.effect,
+                        100.0 * r.explained,
+                        est.join(", ")
+                    );
+                    println!("      {}", r.why);
+                }
+                println!("  runs and diagnose.json in {}", study.work.display());
+            }
+            Ok(())
+        }
+        Command::Calibrate {
+            scenario: path,
+            measured,
+            with,
+            out,
+            set,
+            start,
+            iterations,
+            seed,
+            threads: _,
+            json,
+            quiet,
+        } => {
+            let study = study(
+                &path,
+                &measured,
+                out,
+                &set,
+                seed,
+                quiet || json,
+                "calibrate",
+            )?;
+            let c = sheardem::lab::calibrate::calibrate(&study, &with, start, iterations, |it| {
+                if !json {
+                    let p: Vec<String> = it
+                        .params
+                        .iter()
+                        .map(|(k, v)| format!("{k} = {v:.4}"))
+                        .collect();
+                    println!(
+                        "  {:<30} error {:.4}",
+                        if p.is_empty() {
+                            "(as it is)".to_string()
+                        } else {
+                            p.join(", ")
+                        },
+                        it.error
+                    );
+                }
+            })?;
+            sheardem::output::write_atomic(
+                &study.work.join("calibrate.json"),
+                serde_json::to_string_pretty(&c)?.as_bytes(),
+            )?;
+            if json {
+                println!("{}", serde_json::to_string(&c)?);
+            } else {
+                let p: Vec<String> = c
+                    .params
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:.4}"))
+                    .collect();
+                println!(
+                    "{}: {} -> error {:.4} -> {:.4}",
+                    c.effect,
+                    p.join(", "),
+                    c.error_before,
+                    c.error_after
+                );
+            }
+            Ok(())
+        }
         Command::Effects { json } => {
             let c = sheardem::effects::builtin();
             let infos: Vec<_> = c.infos().collect();
@@ -444,4 +615,31 @@ fn print_shear_summary(path: &Path, dir: &Path, s: &sheardem::protocol::shear_te
         s.wall_s,
         dir.display()
     );
+}
+
+/// Load a scenario and measurements and consolidate the model once.
+fn study(
+    path: &Path,
+    measured: &Path,
+    out: Option<PathBuf>,
+    set: &[String],
+    seed: Option<u64>,
+    quiet: bool,
+    what: &str,
+) -> Result<sheardem::lab::probe::Study> {
+    let Scenario::Shear(s) = scenario::load(path, set)? else {
+        bail!("{}: {what} needs a simple_shear scenario", path.display());
+    };
+    let m = sheardem::lab::measured::read(measured)?;
+    let dir = out.unwrap_or_else(|| {
+        let mut d = default_out(path);
+        d.set_file_name(format!(
+            "{}-{what}",
+            d.file_name().unwrap_or_default().to_string_lossy()
+        ));
+        d
+    });
+    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let mut progress = sheardem::protocol::progress::Progress::new(quiet);
+    sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, seed, &mut progress)
 }

@@ -199,3 +199,79 @@ fn synth_writes_lab_channels_that_compare_reads() {
         .all(|f| f.get("rel_error").is_some()));
     assert!(v["fails_at"].is_array());
 }
+
+/// The "laboratory" had rough box walls that the model lacks: diagnose must rank that effect
+/// first and estimate its friction; calibrate must bring the error down and log every run.
+#[test]
+fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
+    let t = tmp();
+    let lab = t.path().join("lab.csv");
+    let sc = "scenarios/quick/shear_box/steel-box.toml";
+    sheardem_ok(&[
+        "synth",
+        sc,
+        "--out",
+        lab.to_str().unwrap(),
+        "--set",
+        "effects.ring_friction.mu=0.2",
+        "--quiet",
+    ]);
+    let out = t.path().join("diag");
+    let json = sheardem_ok(&[
+        "diagnose",
+        sc,
+        "--measured",
+        lab.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let d: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let ranking = d["ranking"].as_array().unwrap();
+    assert_eq!(
+        ranking[0]["effect"].as_str(),
+        Some("ring_friction"),
+        "{json}"
+    );
+    let explained = ranking[0]["explained"].as_f64().unwrap();
+    assert!(explained > 0.3, "explained {explained}");
+    let mu = ranking[0]["estimate"]["mu"].as_f64().unwrap();
+    assert!(mu > 0.05 && mu < 0.4, "estimate {mu}");
+    assert!(d["baseline_error"].as_f64().unwrap() > 0.0);
+    // effects that explain little say so
+    assert!(ranking
+        .iter()
+        .skip(1)
+        .any(|r| r["why"].as_str().unwrap().contains("explains little")));
+    assert!(out.join("diagnose.json").exists());
+
+    let cal = t.path().join("cal");
+    let json = sheardem_ok(&[
+        "calibrate",
+        sc,
+        "--measured",
+        lab.to_str().unwrap(),
+        "--with",
+        "ring_friction",
+        "--start",
+        &format!("{mu}"),
+        "--iterations",
+        "4",
+        "--out",
+        cal.to_str().unwrap(),
+        "--json",
+    ]);
+    let c: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let (before, after) = (
+        c["error_before"].as_f64().unwrap(),
+        c["error_after"].as_f64().unwrap(),
+    );
+    assert!(after < 0.6 * before, "error {before} -> {after}");
+    assert_eq!(
+        c["history"].as_array().unwrap().len(),
+        5,
+        "baseline + 4 runs"
+    );
+    let fitted = c["params"]["mu"].as_f64().unwrap();
+    assert!((fitted - 0.2).abs() < 0.1, "fitted mu {fitted}");
+}

@@ -374,7 +374,10 @@ impl Effect for VerticalCompliance {
             }
         };
         let target = z0 + (b.force.z - f0) / self.stiffness;
-        b.drive[2] = Drive::Velocity((target - z) / ctx.world.dt);
+        // relax towards the spring's position: the specimen is stiffer than the spring, and a
+        // full jump would overshoot and grow; k / (k + k_contacts) converges
+        let relax = self.stiffness / (self.stiffness + b.stiffness.max(0.0));
+        b.drive[2] = Drive::Velocity(relax * (target - z) / ctx.world.dt);
     }
 }
 

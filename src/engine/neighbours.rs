@@ -43,7 +43,7 @@ impl SlotForce {
 }
 
 /// Verlet lists of particle pairs and particle-wall pairs.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct Neighbours {
     /// Skin distance (m).
     pub skin: f64,

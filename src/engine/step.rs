@@ -81,6 +81,7 @@ pub struct Engine {
     pub neighbours: Neighbours,
     /// Time per stage.
     pub times: StageTimes,
+    kind: BroadPhaseKind,
     primed: bool,
 }
 
@@ -91,7 +92,20 @@ impl Engine {
             broad_phase: kind.create(),
             neighbours: Neighbours::new(skin),
             times: StageTimes::default(),
+            kind,
             primed: false,
+        }
+    }
+
+    /// An independent copy: the same lists and history, a fresh broad phase (it is rebuilt
+    /// with the lists). Several shear runs can start from one consolidated state this way.
+    pub fn fork(&self) -> Engine {
+        Engine {
+            broad_phase: self.kind.create(),
+            neighbours: self.neighbours.clone(),
+            times: StageTimes::default(),
+            kind: self.kind,
+            primed: self.primed,
         }
     }
 

@@ -3,7 +3,13 @@
 //!
 //! - [`measured`]: the measured-data CSV and its JSON sidecar, read strictly;
 //! - [`synth`]: what a laboratory would have logged, from a run's `shear.csv`;
-//! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`.
+//! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`;
+//! - [`probe`]: runs with one more effect, scored against measurements;
+//! - [`diagnose`]: which effect the model lacks, ranked;
+//! - [`calibrate`]: fit the chosen effect's parameter.
+pub mod calibrate;
 pub mod compare;
+pub mod diagnose;
 pub mod measured;
+pub mod probe;
 pub mod synth;

@@ -301,6 +301,7 @@ fn warm() -> u64 {
 }
 
 /// Materials, device and interaction table built from a scenario.
+#[derive(Clone)]
 pub struct Built {
     /// Materials in scenario order.
     pub materials: Vec<Material>,

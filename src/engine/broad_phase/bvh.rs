@@ -13,9 +13,6 @@ pub struct ParryBvh {
     aabbs: Vec<Aabb>,
 }
 
-// BvhWorkspace holds only scratch vectors.
-unsafe impl Send for ParryBvh {}
-
 impl BroadPhase for ParryBvh {
     fn name(&self) -> &'static str {
         "parry"

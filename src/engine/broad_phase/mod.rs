@@ -13,7 +13,7 @@ pub use bvh::ParryBvh;
 pub use cells::CellList;
 
 /// A broad phase over the particles' spheres inflated by half the skin each.
-pub trait BroadPhase: Send {
+pub trait BroadPhase: Send + Sync {
     /// Short name for reports (`parry`, `cells`).
     fn name(&self) -> &'static str;
     /// Rebuild from the current positions. Afterwards [`pairs`](Self::pairs) and

@@ -1,0 +1,136 @@
+//! Fit an effect's parameter to the measurements.
+//!
+//! One-parameter effects are fitted by golden-section search on a bounded interval (the
+//! catalogue's range, narrowed to four times the probe value, or around a start value such
+//! as diagnose's estimate); switches are compared on against off. Every evaluation is a run
+//! and appears in the history with its error.
+use super::probe::Study;
+use anyhow::{bail, Result};
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// One evaluated parameter set.
+#[derive(Debug, Clone, Serialize)]
+pub struct Iteration {
+    /// Parameters.
+    pub params: BTreeMap<String, f64>,
+    /// Error.
+    pub error: f64,
+}
+
+/// The calibration.
+#[derive(Debug, Clone, Serialize)]
+pub struct Calibration {
+    /// Effect.
+    pub effect: String,
+    /// Best parameters.
+    pub params: BTreeMap<String, f64>,
+    /// Error without the effect.
+    pub error_before: f64,
+    /// Error with the best parameters.
+    pub error_after: f64,
+    /// Every evaluation in order.
+    pub history: Vec<Iteration>,
+}
+
+/// Calibrate `effect`; `report` is called after every evaluation.
+pub fn calibrate(
+    study: &Study,
+    effect: &str,
+    start: Option<f64>,
+    iterations: usize,
+    mut report: impl FnMut(&Iteration),
+) -> Result<Calibration> {
+    let Some(info) = study.catalogue.info(effect).cloned() else {
+        let names: Vec<&str> = study.catalogue.infos().map(|i| i.name).collect();
+        bail!(
+            "--with {effect}: unknown effect (known: {})",
+            names.join(", ")
+        );
+    };
+    if study.present().iter().any(|p| p == effect) {
+        bail!("--with {effect}: the scenario already has this effect; remove it from [effects] to calibrate it");
+    }
+    if info.params.len() > 1 {
+        bail!(
+            "--with {effect}: calibration of {} parameters is not supported",
+            info.params.len()
+        );
+    }
+    let base = study.score(None, &BTreeMap::new(), "calibrate-before")?;
+    let mut history = vec![Iteration {
+        params: BTreeMap::new(),
+        error: base.error,
+    }];
+    report(&history[0]);
+    let mut n = 0;
+    let mut eval = |x: Option<f64>, history: &mut Vec<Iteration>| -> Result<f64> {
+        n += 1;
+        let mut params = BTreeMap::new();
+        if let (Some(x), Some(p)) = (x, info.params.first()) {
+            params.insert(p.name.to_string(), x);
+        }
+        let s = study.score(Some(effect), &params, &format!("calibrate-{n:02}"))?;
+        let it = Iteration {
+            params,
+            error: s.error,
+        };
+        report(&it);
+        history.push(it);
+        Ok(s.error)
+    };
+    let Some(p) = info.params.first() else {
+        eval(None, &mut history)?;
+        let best = history
+            .iter()
+            .skip(1)
+            .min_by(|a, b| a.error.total_cmp(&b.error))
+            .unwrap()
+            .clone();
+        return Ok(Calibration {
+            effect: effect.into(),
+            params: best.params.clone(),
+            error_before: base.error,
+            error_after: best.error.min(base.error),
+            history,
+        });
+    };
+    let lo0 = p.default.unwrap_or(p.min).max(p.min);
+    let (mut lo, mut hi) = match start {
+        Some(s) => ((s * 0.25).max(lo0), (s * 2.0).min(p.max).max(lo0 + 1e-12)),
+        None => (lo0, p.max.min(4.0 * p.probe)),
+    };
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let mut x1 = hi - g * (hi - lo);
+    let mut x2 = lo + g * (hi - lo);
+    let mut f1 = eval(Some(x1), &mut history)?;
+    let mut f2 = eval(Some(x2), &mut history)?;
+    for _ in 2..iterations.max(2) {
+        if f1 <= f2 {
+            hi = x2;
+            x2 = x1;
+            f2 = f1;
+            x1 = hi - g * (hi - lo);
+            f1 = eval(Some(x1), &mut history)?;
+        } else {
+            lo = x1;
+            x1 = x2;
+            f1 = f2;
+            x2 = lo + g * (hi - lo);
+            f2 = eval(Some(x2), &mut history)?;
+        }
+    }
+    let best = history
+        .iter()
+        .skip(1)
+        .min_by(|a, b| a.error.total_cmp(&b.error))
+        .unwrap()
+        .clone();
+    Ok(Calibration {
+        effect: effect.into(),
+        params: best.params.clone(),
+        error_before: base.error,
+        error_after: best.error,
+        history,
+    })
+}

@@ -1,0 +1,143 @@
+//! Runs of a scenario with one more effect, scored against measurements: the engine room of
+//! `diagnose` and `calibrate`. Effects that act only during shear share the consolidated
+//! specimen; the others (friction, rolling resistance, ring coupling) need their own
+//! preparation.
+use super::compare::{compare, Comparison};
+use super::measured::Measured;
+use crate::effects::{self, Catalogue, Effect};
+use crate::protocol::progress::Progress;
+use crate::protocol::shear_test::{self, ConsolidatedSpecimen};
+use crate::scenario::shear::ShearScenario;
+use anyhow::{Context, Result};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// What every probe of one study shares.
+pub struct Study {
+    /// The scenario as written (its own effects not yet configured).
+    pub scenario: ShearScenario,
+    /// Directory of the scenario file.
+    pub scenario_dir: PathBuf,
+    /// The measurements.
+    pub measured: Measured,
+    /// The catalogue.
+    pub catalogue: Catalogue,
+    /// The consolidated specimen of the scenario as it is.
+    pub specimen: ConsolidatedSpecimen,
+    /// Where probe runs write their files.
+    pub work: PathBuf,
+    /// Seed override.
+    pub seed: Option<u64>,
+}
+
+/// One scored run.
+#[derive(Debug, Clone)]
+pub struct Scored {
+    /// Error against the measurements.
+    pub error: f64,
+    /// The comparison.
+    pub comparison: Comparison,
+}
+
+impl Study {
+    /// Prepare and consolidate the scenario as it is.
+    pub fn new(
+        scenario: ShearScenario,
+        scenario_dir: &Path,
+        measured: Measured,
+        work: &Path,
+        seed: Option<u64>,
+        progress: &mut Progress,
+    ) -> Result<Self> {
+        let mut configured = scenario.clone();
+        shear_test::prepare_scenario(&mut configured)?;
+        std::fs::create_dir_all(work)
+            .with_context(|| format!("cannot create {}", work.display()))?;
+        let specimen = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
+        Ok(Self {
+            scenario,
+            scenario_dir: scenario_dir.to_path_buf(),
+            measured,
+            catalogue: effects::builtin(),
+            specimen,
+            work: work.to_path_buf(),
+            seed,
+        })
+    }
+
+    /// The scenario's own effects, freshly made.
+    fn own_effects(&self, sc: &ShearScenario) -> Result<Vec<Box<dyn Effect>>> {
+        self.catalogue.from_scenario(&sc.effects)
+    }
+
+    /// Names of the effects the scenario already has.
+    pub fn present(&self) -> Vec<String> {
+        self.scenario.effects.keys().cloned().collect()
+    }
+
+    /// Run with `effect` (None: the scenario as it is) at `params`, in sub-folder `tag`.
+    pub fn score(
+        &self,
+        effect: Option<&str>,
+        params: &BTreeMap<String, f64>,
+        tag: &str,
+    ) -> Result<Scored> {
+        let out = self.work.join(tag);
+        crate::output::prepare_dir(&out, true)?;
+        let mut progress = Progress::silent();
+        let sim_dir = match effect {
+            None => {
+                shear_test::shear(
+                    &self.specimen,
+                    self.own_effects(&self.scenario)?,
+                    &out,
+                    &mut progress,
+                )?;
+                out.clone()
+            }
+            Some(name) => {
+                let info = self
+                    .catalogue
+                    .info(name)
+                    .with_context(|| format!("unknown effect `{name}`"))?;
+                let mut table = toml::Table::new();
+                for (k, v) in params {
+                    table.insert(k.clone(), toml::Value::Float(*v));
+                }
+                let mut sc = self.scenario.clone();
+                sc.effects
+                    .insert(name.to_string(), toml::Value::Table(table));
+                if info.shear_only {
+                    // same consolidated specimen, one more effect in shear
+                    let mut list = self.own_effects(&sc)?;
+                    for e in &list {
+                        e.configure(&mut sc)?;
+                    }
+                    list.retain(|_| true);
+                    shear_test::shear(&self.specimen, list, &out, &mut progress)?;
+                } else {
+                    let list = shear_test::prepare_scenario(&mut sc)?;
+                    let run = shear_test::ShearRun {
+                        scenario: sc,
+                        scenario_dir: &self.scenario_dir,
+                        out: &out,
+                        seed: self.seed,
+                        progress,
+                    };
+                    shear_test::run(run, list)?;
+                }
+                out.clone()
+            }
+        };
+        let samples = super::synth::read_run(&sim_dir)?;
+        let sim = Measured {
+            samples,
+            meta: self.measured.meta.clone(),
+        };
+        let comparison = compare(&self.measured, &sim);
+        Ok(Scored {
+            error: comparison.error,
+            comparison,
+        })
+    }
+}

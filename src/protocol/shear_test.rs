@@ -779,6 +779,12 @@ fn shear_stage(
         }
     }
 
+    let mut snapshots = if sh.snapshot_interval_strain_pct > 0.0 {
+        Some(crate::output::vtk::Series::new(&out.join("vtk"))?)
+    } else {
+        None
+    };
+    let mut next_snapshot = 0.0;
     let mut shear_csv = CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?;
     let mut rings_csv = CsvOut::create(
         &out.join("rings.csv"),
@@ -866,6 +872,12 @@ fn shear_stage(
         path += (g - last_gamma).abs();
         last_gamma = g;
         tau_peak = tau_peak.max(ch.tau_kpa.abs());
+        if let Some(s) = snapshots.as_mut() {
+            if path >= next_snapshot {
+                s.frame(world, g)?;
+                next_snapshot += sh.snapshot_interval_strain_pct;
+            }
+        }
         if path >= next_out {
             // the seed's check, on output rows once shear is established
             if path > 0.1 && ch.tau_kpa.abs() > 0.2 * tau_peak {
@@ -928,6 +940,10 @@ fn shear_stage(
     }
     shear_csv.finish()?;
     rings_csv.finish()?;
+    if let Some(s) = snapshots.as_mut() {
+        let g = boundary::sample(world, device, &engine.neighbours, &reference).gamma_pct;
+        s.frame(world, g)?;
+    }
     let ch = channels(world, device, engine, &reference, &effects_list);
     let unbalanced_mean = if ub_n > 0 {
         ub_sum / ub_n as f64

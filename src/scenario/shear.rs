@@ -279,6 +279,13 @@ pub struct ShearSpec {
     /// Steps at the working friction before shearing starts.
     #[serde(default = "warm")]
     pub warm_steps: u64,
+    /// Strain path between ParaView snapshots in `vtk/` (%); 0 = none.
+    #[serde(default = "snap")]
+    pub snapshot_interval_strain_pct: f64,
+}
+
+fn snap() -> f64 {
+    1.0
 }
 
 fn vshear() -> f64 {

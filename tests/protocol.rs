@@ -182,6 +182,27 @@ fn shear_box_scenario_runs_with_rigid_walls() {
         (xwall / cap - 0.5).abs() < 0.02,
         "x-walls moved {xwall} mm for a cap {cap} mm"
     );
+    // ParaView snapshots: a series file and binary legacy VTK frames of the right size
+    let pvd = std::fs::read_to_string(r.dir.join("vtk/particles.pvd")).unwrap();
+    let frames = pvd.matches("<DataSet").count();
+    assert!(
+        frames >= 3,
+        "{frames} frames for 2 % strain at 1 % intervals"
+    );
+    let vtk = std::fs::read(r.dir.join("vtk/particles_0000.vtk")).unwrap();
+    let head = String::from_utf8_lossy(&vtk[..200]);
+    assert!(
+        head.contains("BINARY") && head.contains("POINTS 600 double"),
+        "{head}"
+    );
+    // points, vertices, 2 scalars and 3 vectors of 600 particles, plus headers
+    let payload = 600 * (3 * 8 + 8 + 8 + 8 + 3 * 3 * 8);
+    assert!(
+        vtk.len() > payload && vtk.len() < payload + 600,
+        "{} bytes",
+        vtk.len()
+    );
+    assert!(r.dir.join("vtk/walls_0000.vtk").exists());
 }
 
 #[test]

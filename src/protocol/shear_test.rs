@@ -471,16 +471,7 @@ pub fn consolidate(
         let critical =
             timestep::critical_timestep(&w.particles, &st.built.materials, &w.interactions);
         let s = &sc.simulation;
-        if s.dt_s > s.dt_safety * critical {
-            bail!(
-                "simulation.dt_s = {:.4e} s exceeds the stable limit {:.4e} s ({} x the critical timestep {:.4e} s); \
-                 lower dt_s or, knowingly, raise simulation.dt_safety",
-                s.dt_s,
-                s.dt_safety * critical,
-                s.dt_safety,
-                critical
-            );
-        }
+        timestep::check(s.dt_s, s.dt_safety, critical)?;
     }
 
     // preparation and consolidation, with void-ratio targeting

@@ -217,16 +217,7 @@ impl FreeScenario {
             .context("in [contact] or [[walls]]")?;
         let s = &self.simulation;
         let critical = timestep::critical_timestep(&particles, &materials, &interactions);
-        if s.dt_s > s.dt_safety * critical {
-            bail!(
-                "simulation.dt_s = {:.4e} s exceeds the stable limit {:.4e} s ({} x the critical timestep {:.4e} s); \
-                 lower dt_s or, knowingly, raise simulation.dt_safety",
-                s.dt_s,
-                s.dt_safety * critical,
-                s.dt_safety,
-                critical
-            );
-        }
+        timestep::check(s.dt_s, s.dt_safety, critical)?;
         let rmin = particles
             .radius
             .iter()

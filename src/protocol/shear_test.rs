@@ -94,7 +94,14 @@ pub struct ShearRun<'a> {
 
 /// Apply the effects' parameter changes to the scenario; returns the effects.
 pub fn prepare_scenario(sc: &mut ShearScenario) -> Result<Vec<Box<dyn Effect>>> {
-    let catalogue = effects::builtin();
+    prepare_scenario_with(sc, &effects::builtin())
+}
+
+/// [`prepare_scenario`] with another catalogue (the built-in one plus a user's effects).
+pub fn prepare_scenario_with(
+    sc: &mut ShearScenario,
+    catalogue: &effects::Catalogue,
+) -> Result<Vec<Box<dyn Effect>>> {
     let list = catalogue.from_scenario(&sc.effects)?;
     for e in &list {
         e.configure(sc)

@@ -245,3 +245,20 @@ fn rerun_with_the_same_seed_is_identical_for_any_thread_count() {
         assert!(a.summary.get(k).is_some(), "summary.json lacks {k}");
     }
 }
+
+/// The specimen's mean stress from its contacts equals what the caps feel: sigma_zz from
+/// the Love-Weber sum over all contacts against the mean of the top and bottom cap stresses
+/// (they differ by the specimen's weight) on the consolidated specimen at rest.
+#[test]
+fn contact_stress_of_the_specimen_matches_the_caps() {
+    let r = quick("steel/A-1", &[]);
+    let row = &r.shear[0];
+    let caps = 0.5 * (f(row, "sigma_v_kpa") + f(row, "sigma_v_bottom_kpa"));
+    let contacts = f(row, "szz_contacts_kpa");
+    assert!(
+        ((contacts - caps) / caps).abs() < 0.02,
+        "contacts {contacts} kPa, caps {caps} kPa"
+    );
+    // and the weight makes the bottom cap carry more than the top
+    assert!(f(row, "sigma_v_bottom_kpa") > f(row, "sigma_v_kpa"));
+}

@@ -2,3 +2,4 @@
 //! quasi-static checks of a run ([`quasi_static`]).
 pub mod boundary;
 pub mod quasi_static;
+pub mod stress;

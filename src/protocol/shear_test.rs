@@ -654,7 +654,7 @@ struct ShearOutcome {
     effects: Vec<String>,
 }
 
-const SHEAR_COLUMNS: [&str; 16] = [
+const SHEAR_COLUMNS: [&str; 18] = [
     "time_s",
     "cycle",
     "gamma_pct",
@@ -671,6 +671,8 @@ const SHEAR_COLUMNS: [&str; 16] = [
     "inertial_number",
     "friction",
     "step",
+    "sigma_v_bottom_kpa",
+    "szz_contacts_kpa",
 ];
 
 fn shear_stage(
@@ -839,6 +841,8 @@ fn shear_stage(
             num(inertial),
             num(mu),
             world.steps.to_string(),
+            num(device.bodies.bodies[device.bottom_cap].force.z / -device.area_m2 / 1e3),
+            num(specimen_szz(world, device, engine) / 1e3),
         ])?;
         let (bz, _) = boundary::cap_faces(world, device);
         let mut k = 0;
@@ -996,6 +1000,12 @@ fn channels(
         e.measure(&mut ch, world, device);
     }
     ch
+}
+
+/// sigma_zz of the whole specimen from its contacts (Pa).
+fn specimen_szz(world: &World, device: &Device, engine: &Engine) -> f64 {
+    let v = device.area_m2 * boundary::height(world, device);
+    crate::measure::stress::contact_stress(world, &engine.neighbours, v, |_| true)[(2, 2)]
 }
 
 fn step_with_effects(

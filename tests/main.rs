@@ -1,6 +1,7 @@
 //! Integration tests of the sheardem crate and binary, one module per subject.
 mod common;
 
+mod bad_input;
 mod broad_phase;
 mod device;
 mod free_form;

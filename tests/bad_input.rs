@@ -1,0 +1,177 @@
+//! Malformed simple-shear scenarios and TST tables: each is refused with a non-zero exit, a
+//! message naming the key, file or line, no panic, and no output that looks complete.
+use crate::common::*;
+
+fn expect_error(args: &[&str], needle: &str) {
+    let o = sheardem(args);
+    assert!(!o.status.success(), "{args:?} should fail");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(needle),
+        "{args:?}: the message should name `{needle}`:\n{err}"
+    );
+    assert!(
+        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+        "{err}"
+    );
+}
+
+#[test]
+fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
+    let t = tmp();
+    let good = std::fs::read_to_string(root().join("scenarios/quick/steel/A-1.toml")).unwrap();
+    let cases: Vec<(&str, String, &str)> = vec![
+        (
+            "no-consolidation.toml",
+            good.replace("[consolidation]", "[consolidation_typo]"),
+            "consolidation",
+        ),
+        (
+            "device-type.toml",
+            good.replace("type = \"stacked_ring\"", "type = \"torsion\""),
+            "torsion",
+        ),
+        (
+            "rings.toml",
+            good.replace("rings = 8", "rings = 0"),
+            "rings",
+        ),
+        (
+            "ring-mass.toml",
+            good.replace("ring_mass_kg = 0.584", "ring_mass_kg = -1.0"),
+            "ring_mass_kg",
+        ),
+        (
+            "density.toml",
+            good.replace("density_kg_m3 = 7830", "density_kg_m3 = -7830"),
+            "density",
+        ),
+        (
+            "diameter.toml",
+            good.replace("diameter_m = 0.009525", "diameter_m = -0.009525"),
+            "diameter_m",
+        ),
+        (
+            "count.toml",
+            good.replace("count = 1000", "count = 90000"),
+            "add rings",
+        ),
+        (
+            "mode.toml",
+            good.replace("mode = \"monotonic\"", "mode = \"wobble\""),
+            "wobble",
+        ),
+        (
+            "csr.toml",
+            good.replace("mode = \"monotonic\"", "mode = \"cyclic\""),
+            "csr",
+        ),
+        (
+            "sigma.toml",
+            good.replace("sigma_v_kpa = 400", "sigma_v_kpa = -400"),
+            "sigma_v_kpa",
+        ),
+        (
+            "effect.toml",
+            format!("{good}\n[effects.moon_gravity]\nenabled = true\n"),
+            "moon_gravity",
+        ),
+        (
+            "effect-range.toml",
+            format!("{good}\n[effects.cap_friction]\nmu = 9.0\n"),
+            "outside",
+        ),
+        (
+            "effect-key.toml",
+            format!("{good}\n[effects.cap_friction]\ngrip = 0.3\n"),
+            "grip",
+        ),
+        (
+            "dt.toml",
+            good.replace("dt_s = 1e-06", "dt_s = 5e-06"),
+            "critical timestep",
+        ),
+        (
+            "nu.toml",
+            good.replacen("poisson_ratio = 0.28", "poisson_ratio = 0.7", 1),
+            "poisson_ratio",
+        ),
+        (
+            "friction.toml",
+            good.replace("friction = 0.096", "friction = -0.1"),
+            "friction",
+        ),
+        (
+            "material.toml",
+            good.replace("cap_material = \"aluminium\"", "cap_material = \"wood\""),
+            "wood",
+        ),
+        (
+            "type.toml",
+            good.replace("rings = 8", "rings = \"eight\""),
+            "rings",
+        ),
+        (
+            "tst.toml",
+            good.replace("type = \"monodisperse\"", "type = \"tst\""),
+            "tst_table",
+        ),
+    ];
+    assert!(cases.len() >= 19);
+    for (name, text, needle) in cases {
+        assert_ne!(text, good, "{name}: the case must change the file");
+        let p = write(t.path(), name, &text);
+        let out = t.path().join(format!("out-{name}"));
+        expect_error(
+            &[
+                "run",
+                p.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ],
+            needle,
+        );
+        assert!(
+            !out.join("summary.json").exists(),
+            "{name} left a complete-looking output"
+        );
+    }
+}
+
+#[test]
+fn a_tst_table_with_bad_rows_is_refused_by_line() {
+    let t = tmp();
+    let table = write(
+        t.path(),
+        "bad-tst.csv",
+        "d1_mm,d2_mm,aspect_ratio,sphericity\n12,10,1.2,0.7\n12,10,0.8,0.7\n",
+    );
+    let good = std::fs::read_to_string(root().join("scenarios/quick/gravel/mono-100kPa-Dr49.toml"))
+        .unwrap();
+    let text = good.replace(
+        "\"../../gravel/tst-synthetic.csv\"",
+        &format!("{:?}", table.to_str().unwrap()),
+    );
+    let p = write(t.path(), "gravel.toml", &text);
+    expect_error(
+        &[
+            "run",
+            p.to_str().unwrap(),
+            "--out",
+            t.path().join("o").to_str().unwrap(),
+            "--quiet",
+        ],
+        "line 3",
+    );
+    expect_error(
+        &[
+            "run",
+            p.to_str().unwrap(),
+            "--out",
+            t.path().join("o2").to_str().unwrap(),
+            "--quiet",
+        ],
+        "bad-tst.csv",
+    );
+}

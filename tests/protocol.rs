@@ -14,43 +14,47 @@ struct Run {
     dir: PathBuf,
 }
 
-fn runs() -> &'static Mutex<HashMap<String, &'static Run>> {
-    static RUNS: OnceLock<Mutex<HashMap<String, &'static Run>>> = OnceLock::new();
+fn runs() -> &'static Mutex<HashMap<String, &'static OnceLock<Run>>> {
+    static RUNS: OnceLock<Mutex<HashMap<String, &'static OnceLock<Run>>>> = OnceLock::new();
     RUNS.get_or_init(|| Mutex::new(HashMap::new()))
 }
 
-/// Run a quick scenario once per test binary (keyed by name and arguments).
+/// Run a quick scenario once per test binary (keyed by name and arguments); tests that ask
+/// for the same run at the same time wait for the first one.
 fn quick(name: &str, extra: &[&str]) -> &'static Run {
     let key = format!("{name} {}", extra.join(" "));
-    if let Some(r) = runs().lock().unwrap().get(&key) {
-        return r;
-    }
-    let dir = std::env::temp_dir().join(format!(
-        "sheardem-test-{}-{}",
-        std::process::id(),
-        key.replace(['/', ' ', '='], "_")
-    ));
-    let scenario = format!("scenarios/quick/{name}.toml");
-    let mut args = vec![
-        "run",
-        scenario.as_str(),
-        "--out",
-        dir.to_str().unwrap(),
-        "--force",
-        "--quiet",
-    ];
-    args.extend_from_slice(extra);
-    sheardem_ok(&args);
-    let summary =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let run = Box::leak(Box::new(Run {
-        summary,
-        shear: read_csv(&dir.join("shear.csv")),
-        rings: read_csv(&dir.join("rings.csv")),
-        dir,
-    }));
-    runs().lock().unwrap().insert(key, run);
-    run
+    let cell: &'static OnceLock<Run> = runs()
+        .lock()
+        .unwrap()
+        .entry(key.clone())
+        .or_insert_with(|| Box::leak(Box::new(OnceLock::new())));
+    cell.get_or_init(|| {
+        let dir = std::env::temp_dir().join(format!(
+            "sheardem-test-{}-{}",
+            std::process::id(),
+            key.replace(['/', ' ', '='], "_")
+        ));
+        let scenario = format!("scenarios/quick/{name}.toml");
+        let mut args = vec![
+            "run",
+            scenario.as_str(),
+            "--out",
+            dir.to_str().unwrap(),
+            "--force",
+            "--quiet",
+        ];
+        args.extend_from_slice(extra);
+        sheardem_ok(&args);
+        let summary =
+            serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap())
+                .unwrap();
+        Run {
+            summary,
+            shear: read_csv(&dir.join("shear.csv")),
+            rings: read_csv(&dir.join("rings.csv")),
+            dir,
+        }
+    })
 }
 
 /// (z_mm, ux_mm) of every ring at the last output row, and the bottom cap's displacement.

@@ -75,6 +75,8 @@ fn main() -> Result<()> {
             out: &out,
             seed: None,
             progress: Progress::new(false),
+            checkpoint: None,
+            resume: false,
         },
         list,
     )?;

@@ -261,11 +261,19 @@ fn run(cli: Cli) -> Result<()> {
             let dir = out.unwrap_or_else(|| default_out(&path));
             match sc {
                 Scenario::Shear(mut s) => {
-                    if resume {
-                        bail!("--resume: this build writes no checkpoints yet; run the scenario again");
-                    }
                     let effects = sheardem::protocol::shear_test::prepare_scenario(&mut s)?;
-                    sheardem::output::prepare_dir(&dir, force)?;
+                    if resume {
+                        if !dir.is_dir() {
+                            bail!(
+                                "--resume: {} does not exist; run without --resume first",
+                                dir.display()
+                            );
+                        }
+                    } else {
+                        sheardem::output::prepare_dir(&dir, force)?;
+                    }
+                    let text = std::fs::read_to_string(&path)?;
+                    let fingerprint = format!("{text}\n--set {}\n--seed {seed:?}", set.join(" "));
                     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
                     let run = sheardem::protocol::shear_test::ShearRun {
                         scenario: *s,
@@ -273,6 +281,11 @@ fn run(cli: Cli) -> Result<()> {
                         out: &dir,
                         seed,
                         progress: sheardem::protocol::progress::Progress::new(quiet || json),
+                        checkpoint: Some((
+                            dir.join("checkpoints").join("consolidated.ckpt"),
+                            fingerprint,
+                        )),
+                        resume,
                     };
                     let summary = sheardem::protocol::shear_test::run(run, effects)?;
                     if json {
@@ -338,6 +351,8 @@ fn run(cli: Cli) -> Result<()> {
                 out: &run_dir,
                 seed: Some(seed),
                 progress: sheardem::protocol::progress::Progress::new(quiet),
+                checkpoint: None,
+                resume: false,
             };
             sheardem::protocol::shear_test::run(run, effects)?;
             let samples = sheardem::lab::synth::read_run(&run_dir)?;

@@ -7,5 +7,6 @@ mod device;
 mod free_form;
 mod lab;
 mod protocol;
+mod restart;
 mod ringpack;
 mod specimen;

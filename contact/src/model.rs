@@ -8,6 +8,7 @@ use crate::tangential::{shear_update, TangentialLaw, TangentialModel};
 /// Per-contact history owned by the engine: the stored shear force and rolling moment, both
 /// on body 1. When the bodies of a contact swap roles the history changes sign.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct History {
     /// Stored tangential spring force on body 1 (N).
     pub ft: Vec3,

@@ -12,7 +12,7 @@ use rapier3d_f64::dynamics::{RigidBodyBuilder, RigidBodyHandle, RigidBodySet};
 use rapier3d_f64::math::Vector;
 
 /// How one axis of a body moves.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Drive {
     /// Does not move.
     Fixed,
@@ -101,6 +101,18 @@ impl Bodies {
             b.walls.retain(|x| *x != w);
         }
         self.bodies[to].walls.push(w);
+    }
+
+    /// Put the Rapier mirror back in line with the bodies' displacements and velocities
+    /// (after a checkpoint is read).
+    pub fn sync_mirror(&mut self) {
+        for b in &self.bodies {
+            if let Some(rb) = self.rapier.get_mut(b.handle) {
+                let (d, v) = (b.displacement, b.velocity);
+                rb.set_translation(Vector::new(d.x, d.y, d.z), false);
+                rb.set_linvel(Vector::new(v.x, v.y, v.z), false);
+            }
+        }
     }
 
     /// Sum the particle loads on each body from its walls.

@@ -6,7 +6,7 @@
 //! that must be pushed against it). A positive error moves the body along +axis.
 
 /// Which law turns the force error into a velocity.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ServoLaw {
     /// PFC's servo: v = alpha e / (k dt), with k the summed normal stiffness of the body's
     /// contacts; alpha <= 0.5 keeps it stable (PFC's relaxation factor).
@@ -29,7 +29,7 @@ pub enum ServoLaw {
 }
 
 /// A servo on one axis of a body.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Servo {
     /// Target force magnitude (N).
     pub target_n: f64,

@@ -17,7 +17,7 @@ use parry3d_f64::query::QueryDispatcher;
 use parry3d_f64::shape::Ball;
 
 /// What one contact slot produced at the last force stage.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SlotForce {
     /// Force on the first body (particle i) (N).
     pub force: Vec3,
@@ -43,7 +43,7 @@ impl SlotForce {
 }
 
 /// Verlet lists of particle pairs and particle-wall pairs.
-#[derive(Default, Clone)]
+#[derive(Default, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Neighbours {
     /// Skin distance (m).
     pub skin: f64,

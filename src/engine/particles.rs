@@ -2,7 +2,7 @@
 use crate::Vec3;
 
 /// All spheres of a simulation. Every field has one entry per particle.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, serde::Serialize, serde::Deserialize)]
 pub struct Particles {
     /// Centre positions (m).
     pub pos: Vec<Vec3>,

@@ -109,6 +109,22 @@ impl Engine {
         }
     }
 
+    /// Whether the first force evaluation has been made.
+    pub fn is_primed(&self) -> bool {
+        self.primed
+    }
+
+    /// An engine around saved lists (a checkpoint), primed or not.
+    pub fn from_parts(kind: BroadPhaseKind, neighbours: Neighbours, primed: bool) -> Self {
+        Self {
+            broad_phase: kind.create(),
+            neighbours,
+            times: StageTimes::default(),
+            kind,
+            primed,
+        }
+    }
+
     /// Build the lists and evaluate forces at the current state (called by the first step).
     pub fn prime(&mut self, world: &mut World) {
         self.refresh_lists(world);

@@ -123,6 +123,8 @@ impl Study {
                         out: &out,
                         seed: self.seed,
                         progress,
+                        checkpoint: None,
+                        resume: false,
                     };
                     shear_test::run(run, list)?;
                 }

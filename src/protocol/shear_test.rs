@@ -23,7 +23,7 @@ use crate::specimen::{placement, solid_volume, Grain};
 use crate::Vec3;
 use anyhow::{bail, Context, Result};
 use serde::Serialize;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// What `summary.json` holds.
@@ -90,6 +90,10 @@ pub struct ShearRun<'a> {
     pub seed: Option<u64>,
     /// Progress printer.
     pub progress: Progress,
+    /// Where the consolidated state is checkpointed, and the scenario's fingerprint.
+    pub checkpoint: Option<(PathBuf, String)>,
+    /// Start from the checkpoint when there is one.
+    pub resume: bool,
 }
 
 /// Apply the effects' parameter changes to the scenario; returns the effects.
@@ -415,6 +419,12 @@ pub fn consolidate(
 ) -> Result<ConsolidatedSpecimen> {
     let t0 = Instant::now();
     let seed = seed.unwrap_or(sc.seed);
+    let st = stages(sc, scenario_dir, seed)?;
+    consolidate_stages(st, seed, t0, progress)
+}
+
+/// Grains, device and placement of a scenario: everything the stages start from.
+fn stages(sc: ShearScenario, scenario_dir: &Path, seed: u64) -> Result<Stages> {
     let built = sc.build_device()?;
     let grains = sc.specimen.grains(scenario_dir, seed)?;
     let solid = solid_volume(&grains);
@@ -459,14 +469,22 @@ pub fn consolidate(
         region,
         seed,
     )?;
-    let st = Stages {
+    Ok(Stages {
         sc,
         built,
         grains,
         positions,
         solid,
         start_height,
-    };
+    })
+}
+
+fn consolidate_stages(
+    st: Stages,
+    seed: u64,
+    t0: Instant,
+    progress: &mut Progress,
+) -> Result<ConsolidatedSpecimen> {
     let sc = &st.sc;
     // timestep check with the final radii
     {
@@ -595,8 +613,21 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         out,
         seed,
         mut progress,
+        checkpoint,
+        resume,
     } = run;
-    let specimen = consolidate(scenario, scenario_dir, seed, &mut progress)?;
+    let specimen = match &checkpoint {
+        Some((path, fp)) if resume && path.exists() => {
+            ConsolidatedSpecimen::load(scenario, scenario_dir, path, fp)?
+        }
+        _ => {
+            let s = consolidate(scenario, scenario_dir, seed, &mut progress)?;
+            if let Some((path, fp)) = &checkpoint {
+                s.save(path, fp)?;
+            }
+            s
+        }
+    };
     specimen.write_consolidation(out)?;
     shear(&specimen, effects_list, out, &mut progress)
 }
@@ -1031,4 +1062,248 @@ fn step_with_effects(
     }
     engine.step(world, &mut device.bodies)?;
     Ok(())
+}
+
+/// Format version of checkpoint files; a file of another version is refused.
+pub const CHECKPOINT_FORMAT: u32 = 1;
+const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
+
+/// State of one wall in a checkpoint (its shape comes from the scenario).
+#[derive(serde::Serialize, serde::Deserialize)]
+struct WallState {
+    translation: [f64; 3],
+    rotation: [f64; 4],
+    velocity: Vec3,
+    angular_velocity: Vec3,
+    force: Vec3,
+    moment: Vec3,
+    stiffness: f64,
+    contacts: u32,
+    normal_sum: f64,
+}
+
+/// State of one body in a checkpoint.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct BodyState {
+    walls: Vec<u16>,
+    mass_kg: f64,
+    drive: [Drive; 3],
+    applied_force: Vec3,
+    force: Vec3,
+    moment: Vec3,
+    stiffness: f64,
+    velocity: Vec3,
+    displacement: Vec3,
+}
+
+/// Everything a consolidated specimen needs beyond what its scenario rebuilds.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Checkpoint {
+    magic: String,
+    format: u32,
+    fingerprint: String,
+    seed: u64,
+    best_mu: f64,
+    tries: usize,
+    warnings: Vec<String>,
+    elapsed_s: f64,
+    coordination: f64,
+    void_ratio: f64,
+    rows: Vec<[f64; 5]>,
+    notes: Vec<String>,
+    particles: Particles,
+    walls: Vec<WallState>,
+    gravity: Vec3,
+    dt: f64,
+    time: f64,
+    steps: u64,
+    local_damping: f64,
+    glue_velocity: Vec<Vec3>,
+    bodies: Vec<BodyState>,
+    lateral: Vec<usize>,
+    neighbours: crate::engine::Neighbours,
+    primed: bool,
+}
+
+impl ConsolidatedSpecimen {
+    /// Write the specimen to `path` atomically (temporary file, fsync, rename). `fingerprint`
+    /// identifies the scenario and its overrides; [`ConsolidatedSpecimen::load`] checks it.
+    pub fn save(&self, path: &Path, fingerprint: &str) -> Result<()> {
+        let s = &self.state;
+        let w = &s.world;
+        let ck = Checkpoint {
+            magic: CHECKPOINT_MAGIC.into(),
+            format: CHECKPOINT_FORMAT,
+            fingerprint: fingerprint.into(),
+            seed: self.seed,
+            best_mu: self.best_mu,
+            tries: self.tries,
+            warnings: self.warnings.clone(),
+            elapsed_s: self.elapsed_s,
+            coordination: self.coordination,
+            void_ratio: s.void_ratio,
+            rows: s.rows.clone(),
+            notes: s.notes.clone(),
+            particles: w.particles.clone(),
+            walls: w
+                .walls
+                .walls
+                .iter()
+                .map(|x| WallState {
+                    translation: [
+                        x.pose.translation.x,
+                        x.pose.translation.y,
+                        x.pose.translation.z,
+                    ],
+                    rotation: [
+                        x.pose.rotation.x,
+                        x.pose.rotation.y,
+                        x.pose.rotation.z,
+                        x.pose.rotation.w,
+                    ],
+                    velocity: x.velocity,
+                    angular_velocity: x.angular_velocity,
+                    force: x.force,
+                    moment: x.moment,
+                    stiffness: x.stiffness,
+                    contacts: x.contacts,
+                    normal_sum: x.normal_sum,
+                })
+                .collect(),
+            gravity: w.gravity,
+            dt: w.dt,
+            time: w.time,
+            steps: w.steps,
+            local_damping: w.local_damping,
+            glue_velocity: w.glue_velocity.clone(),
+            bodies: s
+                .device
+                .bodies
+                .bodies
+                .iter()
+                .map(|b| BodyState {
+                    walls: b.walls.iter().map(|x| x.0).collect(),
+                    mass_kg: b.mass_kg,
+                    drive: b.drive,
+                    applied_force: b.applied_force,
+                    force: b.force,
+                    moment: b.moment,
+                    stiffness: b.stiffness,
+                    velocity: b.velocity,
+                    displacement: b.displacement,
+                })
+                .collect(),
+            lateral: s.device.lateral.clone(),
+            neighbours: s.engine.neighbours.clone(),
+            primed: s.engine.is_primed(),
+        };
+        if let Some(d) = path.parent() {
+            std::fs::create_dir_all(d)?;
+        }
+        let bytes = bincode::serialize(&ck).context("cannot encode the checkpoint")?;
+        write_atomic(path, &bytes)
+    }
+
+    /// Read a checkpoint written by [`ConsolidatedSpecimen::save`] for the same scenario.
+    pub fn load(
+        sc: ShearScenario,
+        scenario_dir: &Path,
+        path: &Path,
+        fingerprint: &str,
+    ) -> Result<Self> {
+        let bytes = std::fs::read(path)
+            .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+        let ck: Checkpoint = bincode::deserialize(&bytes).map_err(|e| {
+            anyhow::anyhow!(
+                "{} is damaged or not a sheardem checkpoint ({e})",
+                path.display()
+            )
+        })?;
+        if ck.magic != CHECKPOINT_MAGIC {
+            bail!("{} is not a sheardem checkpoint", path.display());
+        }
+        if ck.format != CHECKPOINT_FORMAT {
+            bail!(
+                "{} has checkpoint format {}, this build reads format {CHECKPOINT_FORMAT}; run again without --resume",
+                path.display(),
+                ck.format
+            );
+        }
+        if ck.fingerprint != fingerprint {
+            bail!(
+                "{} was written for another scenario, seed or --set overrides; run again without --resume or with the same arguments",
+                path.display()
+            );
+        }
+        let st = stages(sc, scenario_dir, ck.seed)?;
+        let (mut world, mut device) = st.initial(1.0)?;
+        if world.particles.len() != ck.particles.len()
+            || world.walls.len() != ck.walls.len()
+            || device.bodies.bodies.len() != ck.bodies.len()
+        {
+            bail!(
+                "{} does not match the scenario's specimen or device",
+                path.display()
+            );
+        }
+        world.interactions = st.interactions(st.sc.contact.friction, true, true)?;
+        world.particles = ck.particles;
+        for (w, s) in world.walls.walls.iter_mut().zip(ck.walls) {
+            w.pose.translation = parry3d_f64::math::Vector::new(
+                s.translation[0],
+                s.translation[1],
+                s.translation[2],
+            );
+            w.pose.rotation = parry3d_f64::math::Rotation::from_xyzw(
+                s.rotation[0],
+                s.rotation[1],
+                s.rotation[2],
+                s.rotation[3],
+            );
+            w.velocity = s.velocity;
+            w.angular_velocity = s.angular_velocity;
+            w.force = s.force;
+            w.moment = s.moment;
+            w.stiffness = s.stiffness;
+            w.contacts = s.contacts;
+            w.normal_sum = s.normal_sum;
+        }
+        world.gravity = ck.gravity;
+        world.dt = ck.dt;
+        world.time = ck.time;
+        world.steps = ck.steps;
+        world.local_damping = ck.local_damping;
+        world.glue_velocity = ck.glue_velocity;
+        for (b, s) in device.bodies.bodies.iter_mut().zip(ck.bodies) {
+            b.walls = s.walls.into_iter().map(crate::engine::WallId).collect();
+            b.mass_kg = s.mass_kg;
+            b.drive = s.drive;
+            b.applied_force = s.applied_force;
+            b.force = s.force;
+            b.moment = s.moment;
+            b.stiffness = s.stiffness;
+            b.velocity = s.velocity;
+            b.displacement = s.displacement;
+        }
+        device.bodies.sync_mirror();
+        device.lateral = ck.lateral;
+        let engine = Engine::from_parts(st.built.broadphase, ck.neighbours, ck.primed);
+        Ok(Self {
+            stages: st,
+            state: Consolidated {
+                world,
+                device,
+                engine,
+                void_ratio: ck.void_ratio,
+                rows: ck.rows,
+                notes: ck.notes,
+            },
+            seed: ck.seed,
+            best_mu: ck.best_mu,
+            tries: ck.tries,
+            warnings: ck.warnings,
+            elapsed_s: ck.elapsed_s,
+            coordination: ck.coordination,
+        })
+    }
 }

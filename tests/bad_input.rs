@@ -2,20 +2,6 @@
 //! message naming the key, file or line, no panic, and no output that looks complete.
 use crate::common::*;
 
-fn expect_error(args: &[&str], needle: &str) {
-    let o = sheardem(args);
-    assert!(!o.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains(needle),
-        "{args:?}: the message should name `{needle}`:\n{err}"
-    );
-    assert!(
-        !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
-        "{err}"
-    );
-}
-
 #[test]
 fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
     let t = tmp();

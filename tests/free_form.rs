@@ -179,17 +179,6 @@ fn outputs_are_identical_for_one_and_two_threads_and_both_broad_phases() {
     assert!(outputs[1] == outputs[2], "parry and cells differ");
 }
 
-fn expect_error(args: &[&str], needle: &str) {
-    let o = sheardem(args);
-    assert!(!o.status.success(), "{args:?} should fail");
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        err.contains(needle),
-        "{args:?}: message should name `{needle}`:\n{err}"
-    );
-    assert!(!err.contains("panicked"), "{err}");
-}
-
 #[test]
 fn bad_input_is_refused_with_the_culprit_named() {
     let t = tmp();

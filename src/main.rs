@@ -77,6 +77,9 @@ enum Command {
         /// Overwrite existing files.
         #[arg(long)]
         force: bool,
+        /// Print one JSON object instead of the summary.
+        #[arg(long)]
+        json: bool,
         /// No progress lines.
         #[arg(long)]
         quiet: bool,
@@ -327,6 +330,7 @@ fn run(cli: Cli) -> Result<()> {
             noise,
             points,
             force,
+            json,
             quiet,
         } => {
             if points < 2 {
@@ -350,7 +354,7 @@ fn run(cli: Cli) -> Result<()> {
                 scenario_dir: &scenario_dir,
                 out: &run_dir,
                 seed: Some(seed),
-                progress: sheardem::protocol::progress::Progress::new(quiet),
+                progress: sheardem::protocol::progress::Progress::new(quiet || json),
                 checkpoint: None,
                 resume: false,
             };
@@ -365,6 +369,18 @@ fn run(cli: Cli) -> Result<()> {
             }
             sheardem::lab::measured::write(&out, &logged, &meta)?;
             std::fs::remove_dir_all(&run_dir).ok();
+            if json {
+                let v = serde_json::json!({
+                    "measured": out,
+                    "sidecar": sheardem::lab::measured::sidecar(&out),
+                    "points": logged.len(),
+                    "seed": seed,
+                    "noise": noise,
+                    "metadata": meta,
+                });
+                println!("{v}");
+                return Ok(());
+            }
             println!(
                 "{}: {} logged points (seed {seed}, noise {noise}) in {} and {}",
                 path.display(),

@@ -234,9 +234,6 @@ fn at(m: &Measured, g: f64, c: usize) -> Option<f64> {
 
 fn monotonic_features(meas: &Measured, sim: &Measured) -> Vec<Feature> {
     let mut f = Vec::new();
-    for (name, m) in [("measured", meas), ("simulated", sim)] {
-        let _ = (name, m);
-    }
     let both = |g: &dyn Fn(&Measured) -> Option<f64>| (g(meas), g(sim));
     let (a, b) = both(&|m| at(m, 0.1, 0).map(|t| t / 0.001));
     f.push(feature("secant_modulus_0.1pct_kpa", a, b));

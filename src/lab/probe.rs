@@ -109,11 +109,10 @@ impl Study {
                     .insert(name.to_string(), toml::Value::Table(table));
                 if info.shear_only {
                     // same consolidated specimen, one more effect in shear
-                    let mut list = self.own_effects(&sc)?;
+                    let list = self.own_effects(&sc)?;
                     for e in &list {
                         e.configure(&mut sc)?;
                     }
-                    list.retain(|_| true);
                     shear_test::shear(&self.specimen, list, &out, &mut progress)?;
                 } else {
                     let list = shear_test::prepare_scenario(&mut sc)?;

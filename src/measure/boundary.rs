@@ -48,13 +48,13 @@ pub struct Reference {
 
 /// z of the bottom cap's face and of the top cap's face (m).
 pub fn cap_faces(world: &World, device: &Device) -> (f64, f64) {
-    let face = |name: &str, up: bool| {
-        let w = world.walls.get(world.walls.find(name).expect("cap wall"));
+    // a cap body's first wall is its cap (the device builders put it there)
+    let face = |body: usize, up: bool| {
+        let w = world.walls.get(device.bodies.bodies[body].walls[0]);
         let half = w.shape.compute_local_aabb().half_extents().z;
         w.origin().z + if up { half } else { -half }
     };
-    let _ = device;
-    (face("bottom_cap", true), face("top_cap", false))
+    (face(device.bottom_cap, true), face(device.top_cap, false))
 }
 
 /// Height between the cap faces (m).

@@ -794,7 +794,9 @@ fn shear_stage(
         device.bodies.bodies[bottom].drive[0] = Drive::Servo(Servo::new(
             target,
             -1.0,
-            ServoLaw::Pfc { alpha: 0.05 },
+            ServoLaw::Pfc {
+                alpha: sh.servo_gain,
+            },
             sh.velocity_m_s,
             1e5,
         ));
@@ -876,7 +878,6 @@ fn shear_stage(
             num(specimen_szz(world, device, engine) / 1e3),
         ])?;
         let (bz, _) = boundary::cap_faces(world, device);
-        let mut k = 0;
         for b in std::iter::once(&device.bottom_cap)
             .chain(device.lateral.iter())
             .chain(std::iter::once(&device.top_cap))
@@ -886,7 +887,6 @@ fn shear_stage(
                 if wall.name.ends_with("_cap") {
                     continue;
                 }
-                let _ = k;
                 rings_csv.row([
                     t.clone(),
                     num(ch.gamma_pct),
@@ -894,7 +894,6 @@ fn shear_stage(
                     num((wall.origin().z - bz) * 1e3),
                     num((wall.origin().x - wall_x0[w.0 as usize]) * 1e3),
                 ])?;
-                k += 1;
             }
         }
         Ok(ub)
@@ -935,14 +934,6 @@ fn shear_stage(
             }
             if g.abs() >= sh.liquefaction_strain_pct && liquefied.is_none() {
                 liquefied = Some(cycle + 1);
-                record(world, device, engine, cycle, &ch)?;
-                stopped = "liquefaction".to_string();
-                break;
-            }
-            if cycle >= sh.max_cycles {
-                record(world, device, engine, cycle, &ch)?;
-                stopped = "cycle_limit".to_string();
-                break;
             }
             progress.update(
                 "shear",
@@ -951,11 +942,6 @@ fn shear_stage(
                 world.steps,
             );
         } else {
-            if g >= sh.target_strain_pct {
-                record(world, device, engine, cycle, &ch)?;
-                stopped = "target_strain".to_string();
-                break;
-            }
             progress.update(
                 "shear",
                 &format!("gamma {g:.3} %"),
@@ -963,9 +949,21 @@ fn shear_stage(
                 world.steps,
             );
         }
-        if n >= max_steps {
+        // one place for every stop criterion: a last row, then out
+        let stop = if cyclic && liquefied.is_some() {
+            Some("liquefaction")
+        } else if cyclic && cycle >= sh.max_cycles {
+            Some("cycle_limit")
+        } else if !cyclic && g >= sh.target_strain_pct {
+            Some("target_strain")
+        } else if n >= max_steps {
+            Some("step_limit")
+        } else {
+            None
+        };
+        if let Some(why) = stop {
             record(world, device, engine, cycle, &ch)?;
-            stopped = "step_limit".to_string();
+            stopped = why.to_string();
             break;
         }
         step_with_effects(world, device, engine, &mut effects_list, g, cycle)?;

@@ -279,11 +279,18 @@ pub struct ShearSpec {
     /// Steps at the working friction before shearing starts.
     #[serde(default = "warm")]
     pub warm_steps: u64,
+    /// PFC gain alpha of the bottom cap's stress servo in cyclic shear (the shear response is
+    /// softer than the contacts' normal stiffness the gain is scaled by, hence a small value).
+    #[serde(default = "cyclic_gain")]
+    pub servo_gain: f64,
     /// Strain path between ParaView snapshots in `vtk/` (%); 0 = none.
     #[serde(default = "snap")]
     pub snapshot_interval_strain_pct: f64,
 }
 
+fn cyclic_gain() -> f64 {
+    0.05
+}
 fn snap() -> f64 {
     1.0
 }
@@ -401,6 +408,9 @@ impl ShearScenario {
         }
         if !(sh.velocity_m_s > 0.0) {
             bail!("shear.velocity_m_s = {} must be positive", sh.velocity_m_s);
+        }
+        if !(sh.servo_gain > 0.0 && sh.servo_gain <= 1.0) {
+            bail!("shear.servo_gain = {} must be in (0, 1]", sh.servo_gain);
         }
         if !(sh.target_strain_pct > 0.0) || !(sh.output_interval_strain_pct > 0.0) {
             bail!("shear.target_strain_pct and shear.output_interval_strain_pct must be positive");

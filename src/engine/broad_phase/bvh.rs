@@ -1,5 +1,5 @@
 //! Broad phase through Parry's `Bvh` (SAH binned build, dual-tree self traversal).
-use super::{sphere_aabb, within_skin, BroadPhase};
+use super::{fill_aabbs, within_skin, BroadPhase};
 use crate::Vec3;
 use parry3d_f64::bounding_volume::Aabb;
 use parry3d_f64::partitioning::{Bvh, BvhBuildStrategy, BvhWorkspace};
@@ -19,12 +19,7 @@ impl BroadPhase for ParryBvh {
     }
 
     fn build(&mut self, pos: &[Vec3], radius: &[f64], skin: f64) {
-        self.aabbs.clear();
-        self.aabbs.extend(
-            pos.iter()
-                .zip(radius)
-                .map(|(c, &r)| sphere_aabb(c, r, skin)),
-        );
+        fill_aabbs(&mut self.aabbs, pos, radius, skin);
         self.bvh = Some(Bvh::from_leaves(BvhBuildStrategy::Binned, &self.aabbs));
     }
 

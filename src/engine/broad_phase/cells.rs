@@ -1,5 +1,5 @@
 //! Hand-written broad phase: a uniform grid of cells at least one interaction range wide.
-use super::{sphere_aabb, within_skin, BroadPhase};
+use super::{fill_aabbs, within_skin, BroadPhase};
 use crate::Vec3;
 use parry3d_f64::bounding_volume::{Aabb, BoundingVolume};
 use rayon::prelude::*;
@@ -40,12 +40,7 @@ impl BroadPhase for CellList {
     }
 
     fn build(&mut self, pos: &[Vec3], radius: &[f64], skin: f64) {
-        self.aabbs.clear();
-        self.aabbs.extend(
-            pos.iter()
-                .zip(radius)
-                .map(|(c, &r)| sphere_aabb(c, r, skin)),
-        );
+        fill_aabbs(&mut self.aabbs, pos, radius, skin);
         if pos.is_empty() {
             self.dims = [1, 1, 1];
             self.start = vec![0, 0];

@@ -60,6 +60,16 @@ pub(crate) fn within_skin(pos: &[Vec3], radius: &[f64], skin: f64, i: usize, j: 
     (pos[i] - pos[j]).norm_squared() < reach * reach
 }
 
+/// Refill `out` with every particle's inflated AABB.
+pub(crate) fn fill_aabbs(out: &mut Vec<Aabb>, pos: &[Vec3], radius: &[f64], skin: f64) {
+    out.clear();
+    out.extend(
+        pos.iter()
+            .zip(radius)
+            .map(|(c, &r)| sphere_aabb(c, r, skin)),
+    );
+}
+
 /// Inflated AABB of particle i.
 #[inline]
 pub(crate) fn sphere_aabb(c: &Vec3, r: f64, skin: f64) -> Aabb {

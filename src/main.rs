@@ -275,8 +275,7 @@ fn run(cli: Cli) -> Result<()> {
                     } else {
                         sheardem::output::prepare_dir(&dir, force)?;
                     }
-                    let text = std::fs::read_to_string(&path)?;
-                    let fingerprint = format!("{text}\n--set {}\n--seed {seed:?}", set.join(" "));
+                    let fingerprint = s.consolidation_fingerprint(seed.unwrap_or(s.seed));
                     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
                     let run = sheardem::protocol::shear_test::ShearRun {
                         scenario: *s,

@@ -99,6 +99,19 @@ fn a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
         "A-1 gap at the bottom cap is {:.0} % of its displacement",
         100.0 * gap
     );
+    // the "actual" strain through the free rings: nearly the imposed one in A-5, a fraction
+    // of it in A-1
+    let ratio = |r: &Run| {
+        let last = r.shear.last().unwrap();
+        f(last, "gamma_actual_pct") / f(last, "gamma_pct")
+    };
+    assert!(ratio(a5) > 0.75, "A-5 strain ratio {}", ratio(a5));
+    assert!(
+        ratio(a1) < 0.6 * ratio(a5),
+        "A-1 strain ratio {} vs A-5 {}",
+        ratio(a1),
+        ratio(a5)
+    );
 }
 
 fn ru_max(r: &Run) -> f64 {
@@ -265,4 +278,53 @@ fn contact_stress_of_the_specimen_matches_the_caps() {
     );
     // and the weight makes the bottom cap carry more than the top
     assert!(f(row, "sigma_v_bottom_kpa") > f(row, "sigma_v_kpa"));
+}
+
+/// A quick gravel run writes every output of the contract, and its measurement spheres see
+/// the stress the caps see.
+#[test]
+fn quick_gravel_run_writes_every_output_and_measurement_spheres() {
+    let r = quick("gravel/mono-100kPa-Dr87", &[]);
+    for file in [
+        "shear.csv",
+        "consolidation.csv",
+        "rings.csv",
+        "ms.csv",
+        "ms_uniformity.csv",
+        "ms_layout.csv",
+        "summary.json",
+        "vtk/particles.pvd",
+        "vtk/walls.pvd",
+        "vtk/particles_0000.vtk",
+        "checkpoints/consolidated.ckpt",
+    ] {
+        assert!(r.dir.join(file).exists(), "{file} missing");
+    }
+    let ms = read_csv(&r.dir.join("ms.csv"));
+    let text = std::fs::read_to_string(r.dir.join("ms.csv")).unwrap();
+    assert!(text.starts_with(
+        "time_s,gamma_pct,ms,void_ratio,sxx_kpa,syy_kpa,szz_kpa,sxy_kpa,sxz_kpa,syz_kpa,coordination"
+    ));
+    // thirteen spheres on every shear row
+    assert_eq!(ms.len(), 13 * r.shear.len());
+    let first: Vec<_> = ms.iter().take(13).collect();
+    for (k, row) in first.iter().enumerate() {
+        assert_eq!(row["ms"], (k + 1).to_string());
+        let n = f(row, "porosity");
+        assert!(n > 0.2 && n < 0.6, "MS{} porosity {n}", k + 1);
+        assert!(f(row, "particles") >= 3.0, "MS{} is empty", k + 1);
+    }
+    // the core carries the vertical stress the top cap measures (within the scatter of a
+    // sphere holding a few dozen grains)
+    let sv0 = f(&r.shear[0], "sigma_v_kpa");
+    let szz: f64 = first.iter().map(|row| f(row, "szz_kpa")).sum::<f64>() / 13.0;
+    assert!(
+        (szz - sv0).abs() < 0.35 * sv0,
+        "mean sigma_zz of MS1-MS13 {szz} kPa vs the cap's {sv0} kPa"
+    );
+    // pore pressure ratios start at zero and the non-uniformity table has one row per shear row
+    assert!(f(first[0], "ru_zz").abs() < 1e-12);
+    let uni = read_csv(&r.dir.join("ms_uniformity.csv"));
+    assert_eq!(uni.len(), r.shear.len());
+    assert!(f(&uni[0], "szz_kpa") > 0.0);
 }

@@ -79,7 +79,8 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         "shear.target_strain_pct=0.2",
     ]);
     let ck = dir.join("checkpoints/consolidated.ckpt");
-    // other overrides than the ones it was written for
+    // an override that makes another specimen than the one it was written for (shear
+    // settings may change: they are not part of the consolidated state)
     let o = sheardem(&[
         "run",
         SCENARIO,
@@ -87,6 +88,8 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         dir.to_str().unwrap(),
         "--quiet",
         "--resume",
+        "--set",
+        "consolidation.sigma_v_kpa=150",
     ]);
     assert!(!o.status.success());
     assert!(

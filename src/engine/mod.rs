@@ -27,7 +27,7 @@ pub use broad_phase::{BroadPhase, BroadPhaseKind};
 pub use interactions::Interactions;
 pub use neighbours::Neighbours;
 pub use particles::Particles;
-pub use step::{Engine, StepError, StepHook, World};
+pub use step::{Engine, Guard, StepError, StepHook, World};
 pub use walls::{Wall, WallId, WallSet};
 
 /// Smallest piece of a per-step loop worth handing to another thread. A loop over fewer items

@@ -58,6 +58,64 @@ pub enum StepError {
         /// Simulated time.
         time: f64,
     },
+    /// A contact overlaps by more than the guard allows.
+    #[error("particle {particle} overlaps {other} by {overlap:.3e} m, {percent:.1} % of its radius (limit {limit:.1} %), at step {step} (t = {time:.6e} s); likely causes: a timestep too large for the contact stiffness, bodies driven into each other too fast, or a radius change too abrupt")]
+    Overlap {
+        /// Particle id.
+        particle: usize,
+        /// The other body ("particle 7" or "wall ring3").
+        other: String,
+        /// Overlap (m).
+        overlap: f64,
+        /// Overlap over the smaller radius (%).
+        percent: f64,
+        /// The guard's limit (%).
+        limit: f64,
+        /// Step number.
+        step: u64,
+        /// Simulated time.
+        time: f64,
+    },
+    /// A particle moves faster than the guard allows.
+    #[error("particle {particle} at ({:.4}, {:.4}, {:.4}) m moves at {speed:.3} m/s (limit {limit:.3} m/s; total kinetic energy {kinetic_j:.3e} J) at step {step} (t = {time:.6e} s); the run is blowing up: likely a timestep too large for the contact stiffness, overlaps made by a radius change, or a wall driven too fast", position.x, position.y, position.z)]
+    Runaway {
+        /// Particle id.
+        particle: usize,
+        /// Its position (m).
+        position: crate::Vec3,
+        /// Its speed (m/s).
+        speed: f64,
+        /// The guard's limit (m/s).
+        limit: f64,
+        /// Translational kinetic energy of all particles (J).
+        kinetic_j: f64,
+        /// Step number.
+        step: u64,
+        /// Simulated time.
+        time: f64,
+    },
+}
+
+/// Steps between two runaway checks.
+pub const GUARD_INTERVAL: u64 = 16;
+
+/// Limits beyond which a run is stopped as a runaway, checked every [`GUARD_INTERVAL`] steps
+/// with the finiteness check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Guard {
+    /// Largest overlap as a fraction of the smaller radius of the contact.
+    pub max_overlap_fraction: f64,
+    /// Largest particle speed (m/s).
+    pub max_speed_m_s: f64,
+}
+
+impl Default for Guard {
+    fn default() -> Self {
+        Self {
+            max_overlap_fraction: 0.25,
+            max_speed_m_s: 50.0,
+        }
+    }
 }
 
 /// Wall-clock time spent in each stage.
@@ -81,6 +139,8 @@ pub struct Engine {
     pub neighbours: Neighbours,
     /// Time per stage.
     pub times: StageTimes,
+    /// Runaway limits.
+    pub guard: Guard,
     kind: BroadPhaseKind,
     primed: bool,
 }
@@ -94,6 +154,7 @@ impl Engine {
             times: StageTimes::default(),
             kind,
             primed: false,
+            guard: Guard::default(),
         }
     }
 
@@ -106,6 +167,7 @@ impl Engine {
             times: StageTimes::default(),
             kind: self.kind,
             primed: self.primed,
+            guard: self.guard,
         }
     }
 
@@ -122,6 +184,7 @@ impl Engine {
             times: StageTimes::default(),
             kind,
             primed,
+            guard: Guard::default(),
         }
     }
 
@@ -194,8 +257,11 @@ impl Engine {
         self.times.integrate += t.elapsed();
         world.steps += 1;
         world.time = world.steps as f64 * dt;
-        if world.steps.is_multiple_of(256) {
+        // often enough to catch an impact that lasts a few dozen steps, rare enough to cost
+        // well under 1 % of a step
+        if world.steps.is_multiple_of(GUARD_INTERVAL) {
             self.check_finite(world)?;
+            self.check_guard(world)?;
         }
         Ok(())
     }
@@ -216,6 +282,52 @@ impl Engine {
                     time: world.time,
                 });
             }
+        }
+        Ok(())
+    }
+
+    /// Fail if a contact overlaps or a particle moves beyond the guard's limits.
+    pub fn check_guard(&self, world: &World) -> Result<(), StepError> {
+        let p = &world.particles;
+        let nb = &self.neighbours;
+        let g = self.guard;
+        let over = |particle: usize, other: String, overlap: f64, r: f64| StepError::Overlap {
+            particle,
+            other,
+            overlap,
+            percent: 100.0 * overlap / r,
+            limit: 100.0 * g.max_overlap_fraction,
+            step: world.steps,
+            time: world.time,
+        };
+        for (k, o) in nb.pair_force.iter().enumerate() {
+            let (i, j) = (nb.pi[k] as usize, nb.pj[k] as usize);
+            let r = p.radius[i].min(p.radius[j]);
+            if o.overlap > g.max_overlap_fraction * r {
+                return Err(over(i, format!("particle {j}"), o.overlap, r));
+            }
+        }
+        for (k, o) in nb.wall_force.iter().enumerate() {
+            let i = nb.wp[k] as usize;
+            if o.overlap > g.max_overlap_fraction * p.radius[i] {
+                let name = &world.walls.walls[nb.ww[k] as usize].name;
+                return Err(over(i, format!("wall {name}"), o.overlap, p.radius[i]));
+            }
+        }
+        let limit2 = g.max_speed_m_s * g.max_speed_m_s;
+        if let Some(i) = (0..p.len()).find(|&i| p.vel[i].norm_squared() > limit2) {
+            let kinetic_j = (0..p.len())
+                .map(|k| 0.5 * p.mass[k] * p.vel[k].norm_squared())
+                .sum();
+            return Err(StepError::Runaway {
+                particle: i,
+                position: p.pos[i],
+                speed: p.vel[i].norm(),
+                limit: g.max_speed_m_s,
+                kinetic_j,
+                step: world.steps,
+                time: world.time,
+            });
         }
         Ok(())
     }

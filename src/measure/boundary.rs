@@ -6,7 +6,8 @@
 //! - gamma: bottom-cap displacement over the height at the end of consolidation;
 //! - r_u = (sigma'_v0 - sigma'_v) / sigma'_v0;
 //! - K = sigma'_r / sigma'_v, with sigma'_r the rings' summed normal forces over the lateral area;
-//! - the "actual" strain: slope of ux against z through the free rings only.
+//! - the "actual" strain: minus the slope of ux against z through the free rings only (the
+//!   bottom cap moves in +x, so a positive strain has ux falling with height).
 use crate::device::Device;
 use crate::engine::{Neighbours, World};
 
@@ -111,7 +112,8 @@ pub fn sample(world: &World, device: &Device, _nb: &Neighbours, r: &Reference) -
         } else {
             0.0
         },
-        gamma_actual_pct: slope * 100.0,
+        // the bottom cap moves +x: rings lower down move further, so ux falls with z
+        gamma_actual_pct: -slope * 100.0,
         void_ratio: device.area_m2 * h / r.solid_volume_m3 - 1.0,
         height_m: h,
     }

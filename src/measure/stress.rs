@@ -12,34 +12,7 @@ pub fn contact_stress(
     volume: f64,
     inside: impl Fn(&Vec3) -> bool,
 ) -> Matrix3<f64> {
-    let p = &world.particles;
-    let mut s = Matrix3::zeros();
-    for (k, o) in nb.pair_force.iter().enumerate() {
-        if o.overlap <= 0.0 {
-            continue;
-        }
-        let (i, j) = (nb.pi[k] as usize, nb.pj[k] as usize);
-        let l = p.pos[j] - p.pos[i];
-        let c = p.pos[i] + l.normalize() * (p.radius[i] - 0.5 * o.overlap);
-        if inside(&c) {
-            s -= o.force * l.transpose();
-        }
-    }
-    for (k, o) in nb.wall_force.iter().enumerate() {
-        if o.overlap <= 0.0 {
-            continue;
-        }
-        let i = nb.wp[k] as usize;
-        let Some(n) = wall_normal(world, i, nb.ww[k]) else {
-            continue;
-        };
-        let l = n * (p.radius[i] - 0.5 * o.overlap);
-        let c = p.pos[i] + l;
-        if inside(&c) {
-            s -= o.force * l.transpose();
-        }
-    }
-    s / volume
+    super::regions::stress_sum(&super::regions::contacts(world, nb), inside) / volume
 }
 
 /// Unit normal from particle `i` towards wall `w`, through the same Parry query as the force

@@ -2,6 +2,7 @@
 //!
 //! Every file is written under a temporary name and renamed into place when complete, so a
 //! file that exists under its real name is whole.
+pub mod ms;
 pub mod vtk;
 
 use anyhow::{bail, Context, Result};

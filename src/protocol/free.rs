@@ -31,6 +31,7 @@ pub struct FreeSummary {
 pub fn run(mut problem: FreeProblem, dir: &Path) -> Result<FreeSummary> {
     let start = Instant::now();
     let mut engine = Engine::new(problem.broadphase, problem.skin);
+    engine.guard = problem.guard;
     engine.prime(&mut problem.world);
     let mut particles = CsvOut::create(
         &dir.join("particles.csv"),

@@ -16,6 +16,8 @@ use crate::effects::{self, Effect, RunCtx, Stage};
 use crate::engine::{timestep, Engine, Particles, World};
 use crate::measure::boundary::{self, Channels, Reference};
 use crate::measure::quasi_static;
+use crate::measure::regions;
+use crate::output::ms::MsTables;
 use crate::output::{num, write_atomic, CsvOut};
 use crate::scenario::common::vec3;
 use crate::scenario::shear::{Built, ShearScenario};
@@ -225,6 +227,7 @@ fn prepare_and_consolidate(
     let f = pr.initial_radius_fraction;
     let (mut world, mut device) = st.initial(f)?;
     let mut engine = Engine::new(st.built.broadphase, skin(sc, &st.grains));
+    engine.guard = sc.guard()?;
     // 1. radius expansion, frictionless: in each stage the radii grow smoothly over the first
     // half of the cycles (a sudden jump would make overlaps that blow grains apart), then
     // the packing relaxes for the second half
@@ -239,7 +242,9 @@ fn prepare_and_consolidate(
                     world.particles.set_radius(i, g.radius * s);
                 }
             }
-            engine.step(&mut world, &mut device.bodies)?;
+            engine
+                .step(&mut world, &mut device.bodies)
+                .map_err(stopped("preparation (radius expansion)"))?;
             if n % 256 == 0 {
                 let frac = ((k - 1) as f64 + n as f64 / pr.cycles_per_stage as f64)
                     / pr.expansion_stages as f64;
@@ -261,7 +266,9 @@ fn prepare_and_consolidate(
     world.gravity = vec3(sc.simulation.gravity_m_s2, "simulation.gravity_m_s2")?
         / sc.simulation.density_scaling;
     for n in 0..pr.settle_steps {
-        engine.step(&mut world, &mut device.bodies)?;
+        engine
+            .step(&mut world, &mut device.bodies)
+            .map_err(stopped("preparation (settling)"))?;
         if n % 256 == 0 {
             progress.update(
                 "prepare",
@@ -311,7 +318,9 @@ fn prepare_and_consolidate(
         let mut done = false;
         let mut n = 0;
         loop {
-            engine.step(&mut world, &mut device.bodies)?;
+            engine
+                .step(&mut world, &mut device.bodies)
+                .map_err(stopped("consolidation"))?;
             n += 1;
             let fz = device.bodies.bodies[top].force.z;
             window += fz;
@@ -629,7 +638,14 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         }
     };
     specimen.write_consolidation(out)?;
-    shear(&specimen, effects_list, out, &mut progress)
+    shear(&specimen, effects_list, out, &mut progress).map_err(|e| match &checkpoint {
+        Some((path, _)) if path.exists() => anyhow::anyhow!(
+            "{e:#}\n  the consolidated specimen is kept in {}: change the shear settings and \
+             run again with --resume to shear it without preparing it again",
+            path.display()
+        ),
+        _ => e,
+    })
 }
 
 fn next_friction(tried: &[(f64, f64)], target: f64) -> f64 {
@@ -823,6 +839,24 @@ fn shear_stage(
         &out.join("rings.csv"),
         &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
     )?;
+    let mut ms_tables = if sc.measurement.enabled {
+        let (bz, tz) = boundary::cap_faces(world, device);
+        let axis = world
+            .walls
+            .get(device.bodies.bodies[bottom].walls[0])
+            .origin();
+        let spheres = regions::layout(
+            &sc.measurement.layout(),
+            regions::d50(&world.particles.radius),
+            (axis.x, axis.y),
+            device.half_width_m,
+            bz,
+            tz,
+        );
+        Some(MsTables::create(out, spheres, world, &engine.neighbours)?)
+    } else {
+        None
+    };
     let t_start = world.time;
     let mut cycle: u32 = 0;
     let mut phase = 1.0;
@@ -877,6 +911,14 @@ fn shear_stage(
             num(device.bodies.bodies[device.bottom_cap].force.z / -device.area_m2 / 1e3),
             num(specimen_szz(world, device, engine) / 1e3),
         ])?;
+        if let Some(m) = ms_tables.as_mut() {
+            m.row(
+                world.time - t_start,
+                ch.gamma_pct,
+                world,
+                &engine.neighbours,
+            )?;
+        }
         let (bz, _) = boundary::cap_faces(world, device);
         for b in std::iter::once(&device.bottom_cap)
             .chain(device.lateral.iter())
@@ -971,6 +1013,9 @@ fn shear_stage(
     }
     shear_csv.finish()?;
     rings_csv.finish()?;
+    if let Some(m) = ms_tables {
+        m.finish()?;
+    }
     if let Some(s) = snapshots.as_mut() {
         let g = boundary::sample(world, device, &engine.neighbours, &reference).gamma_pct;
         s.frame(world, g)?;
@@ -1058,8 +1103,15 @@ fn step_with_effects(
             e.each_step(&mut ctx);
         }
     }
-    engine.step(world, &mut device.bodies)?;
+    engine
+        .step(world, &mut device.bodies)
+        .map_err(stopped("shear"))?;
     Ok(())
+}
+
+/// The error of a step that failed in `stage`.
+fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::Error {
+    move |e| anyhow::Error::new(e).context(format!("the {stage} stage stopped"))
 }
 
 /// Format version of checkpoint files; a file of another version is refused.
@@ -1285,7 +1337,8 @@ impl ConsolidatedSpecimen {
         }
         device.bodies.sync_mirror();
         device.lateral = ck.lateral;
-        let engine = Engine::from_parts(st.built.broadphase, ck.neighbours, ck.primed);
+        let mut engine = Engine::from_parts(st.built.broadphase, ck.neighbours, ck.primed);
+        engine.guard = st.sc.guard()?;
         Ok(Self {
             stages: st,
             state: Consolidated {

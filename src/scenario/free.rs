@@ -55,6 +55,12 @@ pub struct SimulationSpec {
     /// PFC local damping coefficient.
     #[serde(default)]
     pub local_damping: f64,
+    /// Runaway guard: largest overlap as a fraction of the smaller radius.
+    #[serde(default = "super::common::guard_overlap")]
+    pub max_overlap_fraction: f64,
+    /// Runaway guard: largest particle speed (m/s).
+    #[serde(default = "super::common::guard_speed")]
+    pub max_speed_m_s: f64,
 }
 
 fn default_safety() -> f64 {
@@ -110,6 +116,8 @@ pub struct FreeProblem {
     pub broadphase: BroadPhaseKind,
     /// Verlet skin (m).
     pub skin: f64,
+    /// Runaway limits.
+    pub guard: crate::engine::Guard,
     /// End time (s).
     pub end_time: f64,
     /// Output interval (s).
@@ -243,6 +251,7 @@ impl FreeScenario {
             },
             broadphase: BroadPhaseKind::parse(&s.broadphase).unwrap(),
             skin,
+            guard: super::common::guard(s.max_overlap_fraction, s.max_speed_m_s)?,
             end_time: s.end_time_s,
             output_interval: s.output_interval_s,
         })

@@ -39,6 +39,9 @@ pub struct ShearScenario {
     pub consolidation: ConsolidationSpec,
     /// Shear stage.
     pub shear: ShearSpec,
+    /// Measurement spheres inside the specimen.
+    #[serde(default)]
+    pub measurement: MeasurementSpec,
     /// Physical effects by name (see `sheardem effects`).
     #[serde(default)]
     pub effects: toml::Table,
@@ -68,6 +71,12 @@ pub struct NumericsSpec {
     /// Mass scaling factor for all stages (1 = none); the inertial number is reported.
     #[serde(default = "unit")]
     pub density_scaling: f64,
+    /// Runaway guard: largest overlap as a fraction of the smaller radius.
+    #[serde(default = "super::common::guard_overlap")]
+    pub max_overlap_fraction: f64,
+    /// Runaway guard: largest particle speed (m/s).
+    #[serde(default = "super::common::guard_speed")]
+    pub max_speed_m_s: f64,
 }
 
 fn safety() -> f64 {
@@ -288,6 +297,66 @@ pub struct ShearSpec {
     pub snapshot_interval_strain_pct: f64,
 }
 
+/// `[measurement]`: the measurement spheres MS1-MS13 (layout in
+/// [`crate::measure::regions::layout`]), sampled on every shear output row into `ms.csv`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeasurementSpec {
+    /// Write `ms.csv` and `ms_uniformity.csv`.
+    #[serde(default = "yes")]
+    pub enabled: bool,
+    /// Diameter of MS1, the central sphere, in D50 (the seed's 8).
+    #[serde(default = "eight")]
+    pub ms1_diameter_d50: f64,
+    /// Diameter of MS2-MS13 in D50.
+    #[serde(default = "four_f")]
+    pub ms_diameter_d50: f64,
+    /// Least gap between a measurement sphere and the rings or caps, in D50.
+    #[serde(default = "unit")]
+    pub clearance_d50: f64,
+    /// Radius of the MS2-MS5 circle as a fraction of the MS6-MS13 circle's.
+    #[serde(default = "half")]
+    pub inner_circle_fraction: f64,
+}
+
+impl Default for MeasurementSpec {
+    fn default() -> Self {
+        let l = crate::measure::regions::Layout::default();
+        Self {
+            enabled: true,
+            ms1_diameter_d50: l.ms1_diameter_d50,
+            ms_diameter_d50: l.ms_diameter_d50,
+            clearance_d50: l.clearance_d50,
+            inner_circle_fraction: l.inner_circle_fraction,
+        }
+    }
+}
+
+impl MeasurementSpec {
+    /// The layout it describes.
+    pub fn layout(&self) -> crate::measure::regions::Layout {
+        crate::measure::regions::Layout {
+            ms1_diameter_d50: self.ms1_diameter_d50,
+            ms_diameter_d50: self.ms_diameter_d50,
+            clearance_d50: self.clearance_d50,
+            inner_circle_fraction: self.inner_circle_fraction,
+        }
+    }
+}
+
+fn yes() -> bool {
+    true
+}
+fn eight() -> f64 {
+    8.0
+}
+fn four_f() -> f64 {
+    4.0
+}
+fn half() -> f64 {
+    0.5
+}
+
 fn cyclic_gain() -> f64 {
     0.05
 }
@@ -329,6 +398,34 @@ pub struct Built {
 
 impl ShearScenario {
     /// Check what the types cannot.
+    /// What a consolidated specimen depends on, as text: every section but `[shear]`,
+    /// `[measurement]`, the title and the runaway guard. A checkpoint written under one
+    /// fingerprint serves every scenario with the same one, so the shear settings can change
+    /// between a run and its `--resume`.
+    pub fn consolidation_fingerprint(&self, seed: u64) -> String {
+        let mut sim = self.simulation.clone();
+        sim.max_overlap_fraction = 0.0;
+        sim.max_speed_m_s = 0.0;
+        format!(
+            "seed {seed}\n{sim:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}",
+            self.materials,
+            self.specimen,
+            self.device,
+            self.contact,
+            self.preparation,
+            self.consolidation,
+            self.effects
+        )
+    }
+
+    /// The runaway guard of `[simulation]`.
+    pub fn guard(&self) -> Result<crate::engine::Guard> {
+        super::common::guard(
+            self.simulation.max_overlap_fraction,
+            self.simulation.max_speed_m_s,
+        )
+    }
+
     pub fn validate(&self) -> Result<()> {
         let s = &self.simulation;
         if !(s.dt_s > 0.0) || !s.dt_s.is_finite() {
@@ -353,6 +450,28 @@ impl ShearScenario {
             );
         }
         vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?;
+        self.guard()?;
+        let m = &self.measurement;
+        for (v, k) in [
+            (m.ms1_diameter_d50, "ms1_diameter_d50"),
+            (m.ms_diameter_d50, "ms_diameter_d50"),
+        ] {
+            if !(v > 0.0 && v.is_finite()) {
+                bail!("measurement.{k} = {v} must be a positive number of D50");
+            }
+        }
+        if !(m.clearance_d50 >= 0.0 && m.clearance_d50.is_finite()) {
+            bail!(
+                "measurement.clearance_d50 = {} must be >= 0",
+                m.clearance_d50
+            );
+        }
+        if !(m.inner_circle_fraction >= 0.0 && m.inner_circle_fraction <= 1.0) {
+            bail!(
+                "measurement.inner_circle_fraction = {} must be in [0, 1]",
+                m.inner_circle_fraction
+            );
+        }
         let p = &self.preparation;
         if !(p.initial_radius_fraction > 0.0 && p.initial_radius_fraction <= 1.0) {
             bail!(

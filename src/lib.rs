@@ -23,6 +23,7 @@ pub mod lab;
 pub mod measure;
 pub mod output;
 pub mod protocol;
+pub mod report;
 pub mod scenario;
 pub mod specimen;
 

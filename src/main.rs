@@ -167,6 +167,19 @@ enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Write DIR/report.html: one self-contained page (plots inline, opens from disk) of a
+    /// run, or of a diagnose or calibrate output (its best run, the effect ranking and the
+    /// error history), with the measurements overlaid and the misfit ranges shaded when
+    /// --measured is given; every plot also as DIR/plots/ID.svg.
+    ///
+    /// Example: sheardem report out/A-1 --measured lab/a1.csv
+    Report {
+        /// A run's output directory, or a diagnose/calibrate output directory.
+        dir: PathBuf,
+        /// Measured-data CSV to overlay and compare with.
+        #[arg(long)]
+        measured: Option<PathBuf>,
+    },
     /// List the catalogue of physical effects: parameters, units, defaults, ranges, physics
     /// and signature in the measurements.
     ///
@@ -212,7 +225,7 @@ fn main() -> ExitCode {
         | Command::Bench { threads, .. }
         | Command::Diagnose { threads, .. }
         | Command::Calibrate { threads, .. } => *threads,
-        Command::Effects { .. } | Command::Compare { .. } => Some(1),
+        Command::Effects { .. } | Command::Compare { .. } | Command::Report { .. } => Some(1),
         Command::Synth { .. } => None,
     };
     let result = match pool(threads) {
@@ -529,6 +542,17 @@ fn run(cli: Cli) -> Result<()> {
                     c.error_after
                 );
             }
+            Ok(())
+        }
+        Command::Report { dir, measured } => {
+            let plots = sheardem::report::write(&dir, measured.as_deref())?;
+            println!(
+                "{}: {} plots ({}); SVG files in {}",
+                dir.join("report.html").display(),
+                plots.len(),
+                plots.join(", "),
+                dir.join("plots").display()
+            );
             Ok(())
         }
         Command::Effects { json } => {

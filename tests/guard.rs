@@ -8,7 +8,7 @@ kind = "free"
 dt_s = 1e-8
 end_time_s = 2e-5
 output_interval_s = 1e-6
-max_speed_m_s = 1000.0
+max_speed_m_s = 5000.0
 [contact]
 normal = "hertz"
 friction = 0.0
@@ -32,14 +32,14 @@ velocity_m_s = [-VEL, 0.0, 0.0]
 #[test]
 fn an_impact_too_violent_for_the_model_is_stopped_at_the_contact() {
     let t = tmp();
-    // 2 x 600 m/s closing: Hertz theory gives a peak overlap of about a third of the radius
-    let p = write(t.path(), "impact.toml", &IMPACT.replace("VEL", "600.0"));
+    // 2 x 1500 m/s closing: Hertz theory gives a peak overlap of about 70 % of the radius
+    let p = write(t.path(), "impact.toml", &IMPACT.replace("VEL", "1500.0"));
     let out = t.path().join("out");
     let o = sheardem(&["run", p.to_str().unwrap(), "--out", out.to_str().unwrap()]);
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("particle 0 overlaps particle 1") && err.contains("limit 25.0 %"),
+        err.contains("particle 0 overlaps particle 1") && err.contains("limit 50.0 %"),
         "{err}"
     );
     assert!(err.contains("timestep too large"), "{err}");
@@ -61,7 +61,7 @@ fn a_particle_too_fast_is_a_runaway() {
     let t = tmp();
     let text = IMPACT
         .replace("VEL", "80.0")
-        .replace("max_speed_m_s = 1000.0", "max_speed_m_s = 50.0");
+        .replace("max_speed_m_s = 5000.0", "max_speed_m_s = 50.0");
     let p = write(t.path(), "fast.toml", &text);
     expect_error(
         &[
@@ -78,7 +78,7 @@ fn a_particle_too_fast_is_a_runaway() {
         "bad.toml",
         &IMPACT
             .replace("VEL", "1.0")
-            .replace("max_speed_m_s = 1000.0", "max_overlap_fraction = 1.5"),
+            .replace("max_speed_m_s = 5000.0", "max_overlap_fraction = 1.5"),
     );
     expect_error(
         &[

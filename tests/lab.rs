@@ -274,4 +274,38 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     );
     let fitted = c["params"]["mu"].as_f64().unwrap();
     assert!((fitted - 0.2).abs() < 0.1, "fitted mu {fitted}");
+
+    // the report of the calibration: its best run against the data, the falling error
+    sheardem_ok(&[
+        "report",
+        cal.to_str().unwrap(),
+        "--measured",
+        lab.to_str().unwrap(),
+    ]);
+    let html = std::fs::read_to_string(cal.join("report.html")).unwrap();
+    let figs = crate::report::figures(&html);
+    let hist = &figs["error-history"];
+    assert_eq!(hist["data-points"], "10", "{hist:?}");
+    let lowest: f64 = hist["data-y-min"].parse().unwrap();
+    assert!(
+        (lowest - after).abs() <= 1e-9 * after,
+        "{lowest} vs {after}"
+    );
+    assert!(
+        html.contains("before calibration"),
+        "the baseline run is overlaid"
+    );
+    crate::report::check_in_browser(&cal.join("report.html"), figs.len());
+    // and of the diagnosis: the ranking as bars, ring_friction first
+    sheardem_ok(&[
+        "report",
+        out.to_str().unwrap(),
+        "--measured",
+        lab.to_str().unwrap(),
+    ]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let figs = crate::report::figures(&html);
+    let bars = &figs["effect-ranking"];
+    assert_eq!(bars["data-points"], ranking.len().to_string());
+    assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
 }

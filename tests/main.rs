@@ -9,6 +9,7 @@ mod guard;
 mod lab;
 mod measure;
 mod protocol;
+mod report;
 mod restart;
 mod ringpack;
 mod specimen;

@@ -112,7 +112,9 @@ pub struct Guard {
 impl Default for Guard {
     fn default() -> Self {
         Self {
-            max_overlap_fraction: 0.25,
+            // a soft-contact model means nothing beyond half a radius; the radius expansion of
+            // the quick gravel twin presses grains 25 % of a radius into its soft caps
+            max_overlap_fraction: 0.5,
             max_speed_m_s: 50.0,
         }
     }

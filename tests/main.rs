@@ -5,6 +5,7 @@ mod bad_input;
 mod broad_phase;
 mod device;
 mod free_form;
+mod fuzz;
 mod guard;
 mod lab;
 mod measure;

@@ -88,6 +88,8 @@ pub struct PartMaterials {
 impl StackedRingSpec {
     /// Check the geometry.
     pub fn validate(&self) -> Result<()> {
+        /// Wall ids are 16-bit and every ring is a wall.
+        const MAX_RINGS: usize = 10_000;
         let pos = |k: &str, v: f64| {
             if !(v > 0.0) || !v.is_finite() {
                 bail!("device.{k} = {v} must be positive");
@@ -99,8 +101,11 @@ impl StackedRingSpec {
         pos("ring_mass_kg", self.ring_mass_kg)?;
         pos("ring_width_m", self.ring_width_m)?;
         pos("cap_thickness_m", self.cap_thickness_m)?;
-        if self.rings == 0 {
-            bail!("device.rings must be at least 1");
+        if self.rings == 0 || self.rings > MAX_RINGS {
+            bail!(
+                "device.stacked_ring.rings = {} must be between 1 and {MAX_RINGS}",
+                self.rings
+            );
         }
         if !(self.end_ring_thickness_m >= 0.0) {
             bail!(

@@ -143,7 +143,11 @@ impl Inputs {
                 dir.display()
             );
         }
-        let baseline = runs.iter().find(|p| p.ends_with("baseline")).cloned();
+        // diagnose names its uneffected run `baseline`, calibrate `calibrate-before`
+        let baseline = runs
+            .iter()
+            .find(|p| p.ends_with("baseline") || p.ends_with("calibrate-before"))
+            .cloned();
         let run = match &measured {
             Some(m) => runs
                 .iter()

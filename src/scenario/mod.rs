@@ -26,8 +26,14 @@ pub enum Scenario {
 pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("cannot read scenario file {}", path.display()))?;
+    parse(&text, path, overrides)
+}
+
+/// Parse scenario `text` (read from `path`, which messages name), apply `--set` overrides and
+/// validate it.
+pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> {
     let mut value: toml::Table =
-        toml::from_str(&text).map_err(|e| anyhow!("{}: invalid TOML: {e}", path.display()))?;
+        toml::from_str(text).map_err(|e| anyhow!("{}: invalid TOML: {e}", path.display()))?;
     for o in overrides {
         apply_override(&mut value, o).with_context(|| format!("--set {o}"))?;
     }

@@ -21,6 +21,9 @@ pub struct Grain {
     pub mu_r: f64,
 }
 
+/// The most spheres a specimen may have (a 5-million-sphere run needs about 1 GB and days).
+pub const MAX_SPHERES: usize = 5_000_000;
+
 /// `[specimen]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -88,12 +91,16 @@ impl SpecimenSpec {
             Ok(v)
         };
         let count = |k: &str, v: Option<usize>| -> Result<usize> {
-            v.with_context(|| {
+            let n = v.with_context(|| {
                 format!(
                     "specimen.{k} is required for specimen.type = \"{}\"",
                     self.kind
                 )
-            })
+            })?;
+            if n > MAX_SPHERES {
+                bail!("specimen.{k} = {n} exceeds the largest specimen sheardem builds ({MAX_SPHERES} spheres)");
+            }
+            Ok(n)
         };
         let mut grains = match self.kind.as_str() {
             "monodisperse" => {

@@ -1,6 +1,6 @@
-//! Checkpoints and --resume: a run killed with SIGKILL during shear resumes from the
-//! consolidated checkpoint and ends with byte-identical outputs; damaged and foreign
-//! checkpoints are refused.
+//! Checkpoints and --resume: a run killed with SIGKILL during preparation or shear resumes
+//! from its newest checkpoint (none, the consolidated specimen, or the shear stage under way)
+//! and ends with byte-identical outputs; damaged and foreign checkpoints are refused.
 use crate::common::*;
 use std::process::Command;
 use std::time::{Duration, Instant};
@@ -8,13 +8,20 @@ use std::time::{Duration, Instant};
 const SCENARIO: &str = "scenarios/quick/shear_box/steel-box.toml";
 
 fn files(dir: &std::path::Path) -> Vec<Vec<u8>> {
-    ["shear.csv", "rings.csv", "consolidation.csv"]
-        .iter()
-        .map(|f| {
-            std::fs::read(dir.join(f))
-                .unwrap_or_else(|_| panic!("{f} missing in {}", dir.display()))
-        })
-        .collect()
+    [
+        "shear.csv",
+        "rings.csv",
+        "consolidation.csv",
+        "ms.csv",
+        "ms_uniformity.csv",
+        "ms_layout.csv",
+        "vtk/particles.pvd",
+    ]
+    .iter()
+    .map(|f| {
+        std::fs::read(dir.join(f)).unwrap_or_else(|_| panic!("{f} missing in {}", dir.display()))
+    })
+    .collect()
 }
 
 #[test]
@@ -117,4 +124,109 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         err.contains("damaged") && !err.contains("panicked"),
         "{err}"
     );
+}
+
+/// Start a run of the box with `extra` arguments into `dir`, return the child.
+fn spawn(dir: &std::path::Path, extra: &[&str]) -> std::process::Child {
+    Command::new(bin())
+        .args(["run", SCENARIO, "--out", dir.to_str().unwrap(), "--quiet"])
+        .args(extra)
+        .current_dir(root())
+        .spawn()
+        .unwrap()
+}
+
+fn wait_for(path: &std::path::Path, after: Option<std::time::SystemTime>) {
+    let start = Instant::now();
+    loop {
+        if let Ok(m) = std::fs::metadata(path) {
+            if after.is_none_or(|t| m.modified().unwrap() > t) {
+                return;
+            }
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(120),
+            "{} did not appear",
+            path.display()
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+}
+
+/// SIGKILL during preparation, then twice during shear at moments that vary from run to run
+/// (each after a fresh shear checkpoint): every resume goes on from the newest checkpoint and
+/// the outputs are byte-identical to an uninterrupted run.
+#[test]
+fn killed_in_every_stage_resumes_from_the_newest_checkpoint() {
+    // a shear checkpoint every 0.2 s of wall-clock time, over 4 % of strain, with two effects
+    // that keep state of their own (the friction schedule's strain path, the compliant cap's
+    // reference)
+    let args = [
+        "--set",
+        "simulation.checkpoint_interval_s=0.2",
+        "--set",
+        "shear.target_strain_pct=4",
+        "--set",
+        "effects.friction_schedule.enabled=true",
+        "--set",
+        "effects.vertical_compliance.stiffness_n_m=1e7",
+    ];
+    let t = tmp();
+    let whole = t.path().join("whole");
+    let mut child = spawn(&whole, &args);
+    assert!(child.wait().unwrap().success());
+    assert!(
+        !whole.join("checkpoints/shear.ckpt").exists(),
+        "a finished run leaves no shear checkpoint"
+    );
+
+    let killed = t.path().join("killed");
+    let jitter = || {
+        let ns = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .subsec_nanos();
+        Duration::from_millis(u64::from(ns % 150))
+    };
+    // 1. in preparation: no checkpoint yet, so the resume starts over
+    let mut child = spawn(&killed, &args);
+    std::thread::sleep(Duration::from_millis(200) + jitter());
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!killed.join("checkpoints/consolidated.ckpt").exists());
+    let mut resumed = args.to_vec();
+    resumed.push("--resume");
+    // 2. and 3. in shear, each after a new shear checkpoint
+    let ck = killed.join("checkpoints/shear.ckpt");
+    let mut last = None;
+    for _ in 0..2 {
+        let mut child = spawn(&killed, &resumed);
+        wait_for(&ck, last);
+        std::thread::sleep(jitter());
+        child.kill().unwrap();
+        child.wait().unwrap();
+        assert!(
+            !killed.join("summary.json").exists(),
+            "killed before the end"
+        );
+        last = Some(std::fs::metadata(&ck).unwrap().modified().unwrap());
+    }
+    let mut r = resumed.clone();
+    r.push("--json");
+    let mut a = vec![
+        "run",
+        SCENARIO,
+        "--out",
+        killed.to_str().unwrap(),
+        "--quiet",
+    ];
+    a.extend_from_slice(&r);
+    let summary: serde_json::Value = serde_json::from_str(&sheardem_ok(&a)).unwrap();
+    assert!(
+        summary["resumed_at_step"].as_u64().is_some(),
+        "the last run went on from the shear checkpoint: {summary}"
+    );
+    for (k, (x, y)) in files(&whole).iter().zip(files(&killed)).enumerate() {
+        assert!(*x == y, "output {k} differs from the uninterrupted run");
+    }
 }

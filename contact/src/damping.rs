@@ -7,6 +7,7 @@ use crate::error::{check, ParamError};
 /// spring it sits beside (normal: dF_n/d(delta); shear: the tangential law's stiffness) and
 /// m* the effective mass (seed eq. 2.9-2.17, PFC `dp_nratio`, `dp_sratio`).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Dashpot {
     /// Normal damping ratio beta_n (0 = none, 1 = critical).
     pub normal_ratio: f64,

@@ -37,6 +37,7 @@ pub struct ContactForce {
 
 /// Normal law x dashpot x tangential law x rolling law.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct ContactModel {
     /// Normal slot.
     pub normal: NormalModel,

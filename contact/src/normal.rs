@@ -28,6 +28,7 @@ pub trait NormalLaw {
 /// the classical, unambiguous form; the dissertation's `h_n = 2 G sqrt(2 Rbar) / (3 (1 - nu))`
 /// equals it for like materials when Rbar = 2 R1 R2 / (R1 + R2).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Hertz {
     /// Effective Young's modulus E* in Pa.
     pub e_star: f64,
@@ -60,6 +61,7 @@ impl NormalLaw for Hertz {
 
 /// Linear spring: F = k_n delta (PFC `linear` / `rrlinear`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LinearSpring {
     /// Normal stiffness k_n in N/m.
     pub k_n: f64,
@@ -89,6 +91,7 @@ impl NormalLaw for LinearSpring {
 
 /// Run-time choice of normal law.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum NormalModel {
     /// Classical Hertz.
     Hertz(Hertz),

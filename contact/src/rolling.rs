@@ -10,6 +10,7 @@ pub trait RollingLaw {
 
 /// No rolling resistance.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct NoRolling;
 
 impl RollingLaw for NoRolling {
@@ -25,6 +26,7 @@ impl RollingLaw for NoRolling {
 /// relative bend rotation increment (twist excluded) and mu_r the contact's coefficient
 /// ([`Kinematics::mu_r`]).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct RollingSpring;
 
 impl RollingLaw for RollingSpring {
@@ -49,6 +51,7 @@ impl RollingLaw for RollingSpring {
 /// Run-time choice of rolling law. Room is left for constant-torque and EPSD laws: each is a
 /// new [`RollingLaw`] and a new variant here.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum RollingModel {
     /// No rolling resistance.
     #[default]
@@ -69,6 +72,7 @@ impl RollingLaw for RollingModel {
 
 /// How a contact's mu_r comes from the two particles' values. A wall contact uses the particle's.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum MuRMix {
     /// Arithmetic mean (default).
     #[default]

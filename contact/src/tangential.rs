@@ -22,6 +22,7 @@ pub trait TangentialLaw {
 /// ratio of Mindlin's to Hertz's tangent stiffness; for unlike materials G* is the Mindlin
 /// pair modulus of [`Material::effective_shear`]. No continuous slip nonlinearity (as PFC).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Mindlin {
     /// Effective shear modulus G* in Pa.
     pub g_star: f64,
@@ -53,6 +54,7 @@ impl TangentialLaw for Mindlin {
 
 /// Constant shear stiffness (PFC `linear`, `rrlinear`).
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct LinearShear {
     /// Shear stiffness k_s in N/m.
     pub k_s: f64,
@@ -82,6 +84,7 @@ impl TangentialLaw for LinearShear {
 
 /// Run-time choice of tangential law.
 #[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub enum TangentialModel {
     /// Mindlin stiffness 8 G* a.
     Mindlin(Mindlin),

@@ -358,6 +358,18 @@ impl Effect for VerticalCompliance {
     fn name(&self) -> &str {
         "vertical_compliance"
     }
+    fn state(&self) -> Vec<f64> {
+        match self.z0 {
+            Some(z0) => vec![z0, self.f0],
+            None => Vec::new(),
+        }
+    }
+    fn restore(&mut self, state: &[f64]) {
+        if let [z0, f0] = state {
+            self.z0 = Some(*z0);
+            self.f0 = *f0;
+        }
+    }
     fn each_step(&mut self, ctx: &mut RunCtx) {
         if ctx.stage != Stage::Shear || self.stiffness <= 0.0 {
             return;
@@ -417,6 +429,15 @@ pub fn scheduled_friction(g: f64) -> f64 {
 impl Effect for FrictionSchedule {
     fn name(&self) -> &str {
         "friction_schedule"
+    }
+    fn state(&self) -> Vec<f64> {
+        vec![self.path, self.last_gamma]
+    }
+    fn restore(&mut self, state: &[f64]) {
+        if let [path, last] = state {
+            self.path = *path;
+            self.last_gamma = *last;
+        }
     }
     fn each_step(&mut self, ctx: &mut RunCtx) {
         if ctx.stage != Stage::Shear {

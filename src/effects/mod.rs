@@ -64,6 +64,13 @@ pub trait Effect: Send {
     fn each_step(&mut self, _ctx: &mut RunCtx) {}
     /// Adjust what the laboratory would measure.
     fn measure(&self, _channels: &mut Channels, _world: &World, _device: &Device) {}
+    /// State the effect keeps between steps beyond the world and the device (for exact
+    /// checkpoints of the shear stage); empty for an effect that keeps none.
+    fn state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+    /// Take back a state [`Effect::state`] returned.
+    fn restore(&mut self, _state: &[f64]) {}
 }
 
 /// A parameter of an effect.

@@ -2,7 +2,7 @@
 use contact::{ContactModel, MuRMix};
 
 /// Contact models indexed by material pair (particle-particle) and by (wall, material).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Interactions {
     /// Number of particle materials.
     pub materials: usize,

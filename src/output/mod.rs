@@ -32,6 +32,39 @@ impl CsvOut {
         })
     }
 
+    /// Go on with a table started by [`create`](Self::create) whose temporary file was cut
+    /// short: the file is truncated to `len` bytes (a length [`flushed_len`](Self::flushed_len)
+    /// returned) and rows are appended after it.
+    pub fn resume(path: &Path, len: u64) -> Result<Self> {
+        use std::io::{Seek, SeekFrom};
+        let tmp = temp_name(path);
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&tmp)
+            .with_context(|| format!("cannot reopen {}", tmp.display()))?;
+        if file.metadata()?.len() < len {
+            bail!(
+                "{} is shorter than its checkpoint says ({len} bytes)",
+                tmp.display()
+            );
+        }
+        file.set_len(len)?;
+        file.seek(SeekFrom::End(0))?;
+        Ok(Self {
+            tmp,
+            path: path.to_path_buf(),
+            writer: csv::Writer::from_writer(BufWriter::new(file)),
+        })
+    }
+
+    /// Flush and sync what is written; its length in bytes.
+    pub fn flushed_len(&mut self) -> Result<u64> {
+        self.writer.flush()?;
+        let f = self.writer.get_ref().get_ref();
+        f.sync_data()?;
+        Ok(f.metadata()?.len())
+    }
+
     /// Append one row of already formatted fields.
     pub fn row<I, S>(&mut self, fields: I) -> Result<()>
     where
@@ -69,7 +102,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
         .with_context(|| format!("cannot move {} into place", path.display()))
 }
 
-fn temp_name(path: &Path) -> PathBuf {
+/// The temporary name a file has while it is written.
+pub fn temp_name(path: &Path) -> PathBuf {
     let mut name = path.file_name().unwrap_or_default().to_os_string();
     name.push(".part");
     path.with_file_name(name)

@@ -174,6 +174,32 @@ impl MsTables {
         })
     }
 
+    /// Go on with tables cut short at the byte lengths `lengths` (ms.csv, ms_uniformity.csv)
+    /// for `spheres` with their reference stresses.
+    pub fn resume(
+        out: &Path,
+        spheres: Vec<MeasurementSphere>,
+        reference: Vec<(f64, f64)>,
+        lengths: [u64; 2],
+    ) -> Result<Self> {
+        Ok(Self {
+            spheres,
+            reference,
+            ms: CsvOut::resume(&out.join("ms.csv"), lengths[0])?,
+            uniformity: CsvOut::resume(&out.join("ms_uniformity.csv"), lengths[1])?,
+        })
+    }
+
+    /// The spheres and their reference (sigma'_zz, p') (Pa).
+    pub fn spheres(&self) -> (&[MeasurementSphere], &[(f64, f64)]) {
+        (&self.spheres, &self.reference)
+    }
+
+    /// Flush both tables; their lengths in bytes.
+    pub fn flushed_len(&mut self) -> Result<[u64; 2]> {
+        Ok([self.ms.flushed_len()?, self.uniformity.flushed_len()?])
+    }
+
     /// One row per sphere into `ms.csv` and one row of non-uniformities into
     /// `ms_uniformity.csv`.
     pub fn row(&mut self, time: f64, gamma_pct: f64, world: &World, nb: &Neighbours) -> Result<()> {

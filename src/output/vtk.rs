@@ -94,6 +94,20 @@ impl Series {
         })
     }
 
+    /// Go on with a series whose first frames are on disk already.
+    pub fn resume(dir: &Path, frames: Vec<(f64, String, String)>) -> Result<Self> {
+        std::fs::create_dir_all(dir)?;
+        Ok(Self {
+            dir: dir.to_path_buf(),
+            frames,
+        })
+    }
+
+    /// The frames written: label and the particle and wall file names.
+    pub fn frames(&self) -> &[(f64, String, String)] {
+        &self.frames
+    }
+
     /// Write one frame of `world`, labelled with `label` (e.g. the strain) for ParaView.
     pub fn frame(&mut self, world: &World, label: f64) -> Result<()> {
         let k = self.frames.len();

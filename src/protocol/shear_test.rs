@@ -20,7 +20,7 @@ use crate::measure::regions;
 use crate::output::ms::MsTables;
 use crate::output::{num, write_atomic, CsvOut};
 use crate::scenario::common::vec3;
-use crate::scenario::shear::{Built, ShearScenario};
+use crate::scenario::shear::{Built, ShearScenario, ShearSpec};
 use crate::specimen::{placement, solid_volume, Grain};
 use crate::Vec3;
 use anyhow::{bail, Context, Result};
@@ -78,6 +78,8 @@ pub struct ShearSummary {
     pub seed: u64,
     /// Neighbour-list builds in the kept preparation and the shear stage.
     pub neighbour_builds: u64,
+    /// The step of the shear checkpoint this run resumed from, if it did.
+    pub resumed_at_step: Option<u64>,
 }
 
 /// Everything a run needs.
@@ -573,12 +575,45 @@ pub fn shear(
     out: &Path,
     progress: &mut Progress,
 ) -> Result<ShearSummary> {
+    shear_with(specimen, effects_list, out, progress, None, None)
+}
+
+/// [`shear`], writing a checkpoint to `checkpoint` (path, fingerprint) every
+/// `simulation.checkpoint_interval_s` of wall-clock time, and going on from `resume` when
+/// the specimen came from such a checkpoint.
+fn shear_with(
+    specimen: &ConsolidatedSpecimen,
+    effects_list: Vec<Box<dyn Effect>>,
+    out: &Path,
+    progress: &mut Progress,
+    checkpoint: Option<(PathBuf, String)>,
+    resume: Option<ShearLoop>,
+) -> Result<ShearSummary> {
     let t0 = Instant::now();
     let st = &specimen.stages;
     let sc = &st.sc;
     let c = &sc.consolidation;
     let mut r = specimen.state.clone();
-    let shear = shear_stage(st, &mut r, effects_list, progress, out)?;
+    let resumed_at_step = resume.as_ref().map(|_| r.world.steps);
+    let saver = checkpoint.map(|(path, fingerprint)| ShearSaver {
+        specimen,
+        path,
+        fingerprint,
+        interval: std::time::Duration::from_secs_f64(sc.simulation.checkpoint_interval_s),
+    });
+    let shear = shear_stage(
+        st,
+        &mut r,
+        effects_list,
+        progress,
+        out,
+        saver.as_ref(),
+        resume,
+    )?;
+    if let Some(s) = &saver {
+        // the run is whole: its shear checkpoint would only point at files moved into place
+        let _ = std::fs::remove_file(&s.path);
+    }
     progress.finish_line();
     let mut warnings = specimen.warnings.clone();
     warnings.extend(shear.warnings.iter().cloned());
@@ -606,6 +641,7 @@ pub fn shear(
         density_scaling: sc.simulation.density_scaling,
         seed: specimen.seed,
         neighbour_builds: r.engine.neighbours.builds,
+        resumed_at_step,
     };
     write_atomic(
         &out.join("summary.json"),
@@ -625,6 +661,36 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         checkpoint,
         resume,
     } = run;
+    // the shear checkpoint also depends on the shear and measurement settings
+    let shear_checkpoint = checkpoint.as_ref().map(|(p, fp)| {
+        (
+            p.with_file_name("shear.ckpt"),
+            format!(
+                "{fp}\nshear {:?}\nmeasurement {:?}",
+                scenario.shear, scenario.measurement
+            ),
+        )
+    });
+    if let (true, Some((path, fp))) = (resume, &shear_checkpoint) {
+        if path.exists() {
+            match ConsolidatedSpecimen::load_any(scenario.clone(), scenario_dir, path, fp) {
+                Ok((specimen, Some(ls))) if ShearFiles::can_reopen(out, &ls) => {
+                    specimen.write_consolidation(out)?;
+                    return shear_with(
+                        &specimen,
+                        effects_list,
+                        out,
+                        &mut progress,
+                        shear_checkpoint,
+                        Some(ls),
+                    );
+                }
+                // another shear setting, a damaged file or outputs that went missing: shear
+                // again from the consolidated specimen (the result is the same)
+                _ => {}
+            }
+        }
+    }
     let specimen = match &checkpoint {
         Some((path, fp)) if resume && path.exists() => {
             ConsolidatedSpecimen::load(scenario, scenario_dir, path, fp)?
@@ -638,7 +704,15 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         }
     };
     specimen.write_consolidation(out)?;
-    shear(&specimen, effects_list, out, &mut progress).map_err(|e| match &checkpoint {
+    shear_with(
+        &specimen,
+        effects_list,
+        out,
+        &mut progress,
+        shear_checkpoint,
+        None,
+    )
+    .map_err(|e| match &checkpoint {
         Some((path, _)) if path.exists() => anyhow::anyhow!(
             "{e:#}\n  the consolidated specimen is kept in {}: change the shear settings and \
              run again with --resume to shear it without preparing it again",
@@ -722,13 +796,165 @@ const SHEAR_COLUMNS: [&str; 18] = [
     "szz_contacts_kpa",
 ];
 
-fn shear_stage(
+/// Measurement spheres as (centre, radius) and their reference (sigma'_zz, p') (Pa).
+type SavedSpheres = (Vec<([f64; 3], f64)>, Vec<(f64, f64)>);
+
+/// Where the loop of the shear stage stands: everything that is not in the world, the device
+/// or the engine, so that a checkpoint taken at the top of an iteration resumes exactly.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub(crate) struct ShearLoop {
+    h0: f64,
+    sigma_v0: f64,
+    x0: f64,
+    wall_x0: Vec<f64>,
+    t_start: f64,
+    cycle: u32,
+    phase: f64,
+    next_out: f64,
+    path: f64,
+    last_gamma: f64,
+    tau_peak: f64,
+    ub_sum: f64,
+    ub_n: usize,
+    top_bottom: f64,
+    liquefied: Option<u32>,
+    n: u64,
+    next_snapshot: f64,
+    effects: Vec<Vec<f64>>,
+    /// Byte lengths of shear.csv, rings.csv, ms.csv and ms_uniformity.csv.
+    lengths: [u64; 4],
+    /// Measurement spheres (centre, radius) and their reference (sigma'_zz, p').
+    ms: Option<SavedSpheres>,
+    frames: Vec<(f64, String, String)>,
+}
+
+/// The files the shear stage writes as it goes.
+struct ShearFiles {
+    shear: CsvOut,
+    rings: CsvOut,
+    ms: Option<MsTables>,
+    snapshots: Option<crate::output::vtk::Series>,
+}
+
+impl ShearFiles {
+    /// Flush and sync everything; remember where each file stands in `ls`.
+    fn mark(&mut self, ls: &mut ShearLoop) -> Result<()> {
+        let ms = match self.ms.as_mut() {
+            Some(m) => m.flushed_len()?,
+            None => [0, 0],
+        };
+        ls.lengths = [
+            self.shear.flushed_len()?,
+            self.rings.flushed_len()?,
+            ms[0],
+            ms[1],
+        ];
+        ls.ms = self.ms.as_ref().map(|m| {
+            let (s, r) = m.spheres();
+            (
+                s.iter()
+                    .map(|x| ([x.centre.x, x.centre.y, x.centre.z], x.radius))
+                    .collect(),
+                r.to_vec(),
+            )
+        });
+        ls.frames = self
+            .snapshots
+            .as_ref()
+            .map(|s| s.frames().to_vec())
+            .unwrap_or_default();
+        Ok(())
+    }
+
+    /// Whether the files a checkpoint points at are still there, long enough.
+    fn can_reopen(out: &Path, ls: &ShearLoop) -> bool {
+        let names = ["shear.csv", "rings.csv", "ms.csv", "ms_uniformity.csv"];
+        names
+            .iter()
+            .zip(ls.lengths)
+            .enumerate()
+            .all(|(k, (name, len))| {
+                (k >= 2 && ls.ms.is_none())
+                    || std::fs::metadata(crate::output::temp_name(&out.join(name)))
+                        .map(|m| m.len() >= len)
+                        .unwrap_or(false)
+            })
+    }
+
+    /// Reopen the files of a checkpointed shear stage.
+    fn reopen(out: &Path, ls: &ShearLoop, snapshots: bool) -> Result<Self> {
+        let ms = match &ls.ms {
+            Some((spheres, reference)) => Some(MsTables::resume(
+                out,
+                spheres
+                    .iter()
+                    .map(|(c, r)| regions::MeasurementSphere {
+                        centre: Vec3::new(c[0], c[1], c[2]),
+                        radius: *r,
+                    })
+                    .collect(),
+                reference.clone(),
+                [ls.lengths[2], ls.lengths[3]],
+            )?),
+            None => None,
+        };
+        Ok(Self {
+            shear: CsvOut::resume(&out.join("shear.csv"), ls.lengths[0])?,
+            rings: CsvOut::resume(&out.join("rings.csv"), ls.lengths[1])?,
+            ms,
+            snapshots: if snapshots {
+                Some(crate::output::vtk::Series::resume(
+                    &out.join("vtk"),
+                    ls.frames.clone(),
+                )?)
+            } else {
+                None
+            },
+        })
+    }
+}
+
+/// Where and how often the shear stage writes its checkpoint.
+pub(crate) struct ShearSaver<'a> {
+    specimen: &'a ConsolidatedSpecimen,
+    path: PathBuf,
+    fingerprint: String,
+    interval: std::time::Duration,
+}
+
+/// Constants of the shear stage a step of it needs.
+struct ShearSetup {
+    cyclic: bool,
+    csr: f64,
+    rate: f64,
+    d_mean: f64,
+    rho: f64,
+    max_steps: u64,
+}
+
+/// The bottom cap's stress servo towards +-CSR sigma'_v0 (cyclic shear).
+fn set_cyclic_target(sh: &ShearSpec, device: &mut Device, sigma_v0: f64, csr: f64, sign: f64) {
+    let target = sign * csr * sigma_v0 * 1e3 * device.area_m2;
+    let bottom = device.bottom_cap;
+    device.bodies.bodies[bottom].drive[0] = Drive::Servo(Servo::new(
+        target,
+        -1.0,
+        ServoLaw::Pfc {
+            alpha: sh.servo_gain,
+        },
+        sh.velocity_m_s,
+        1e5,
+    ));
+}
+
+/// The start of shear: rings carried by the top cap, drives, effects' stage start, the warm
+/// steps at the working friction, the reference state and the first files.
+fn begin_shear(
     st: &Stages,
     r: &mut Consolidated,
-    mut effects_list: Vec<Box<dyn Effect>>,
-    progress: &mut Progress,
+    effects_list: &mut [Box<dyn Effect>],
     out: &Path,
-) -> Result<ShearOutcome> {
+) -> Result<(ShearLoop, ShearFiles)> {
     let sc = &st.sc;
     let sh = &sc.shear;
     let Consolidated {
@@ -768,7 +994,6 @@ fn shear_stage(
             device.bodies.bodies[*b].drive = [Drive::Free, Drive::Fixed, Drive::Fixed];
         }
     }
-    let names: Vec<String> = effects_list.iter().map(|e| e.name().to_string()).collect();
     {
         let mut ctx = RunCtx {
             world,
@@ -784,41 +1009,19 @@ fn shear_stage(
     }
     // settle at the working friction, servo on; then both caps are fixed vertically
     for _ in 0..sh.warm_steps {
-        step_with_effects(world, device, engine, &mut effects_list, 0.0, 0)?;
+        step_with_effects(world, device, engine, effects_list, 0.0, 0)?;
     }
     device.bodies.bodies[top].drive = [Drive::Fixed; 3];
-    let a = device.area_m2;
     let h0 = boundary::height(world, device);
-    let sigma_v0 = device.bodies.bodies[top].force.z / a / 1e3;
+    let sigma_v0 = device.bodies.bodies[top].force.z / device.area_m2 / 1e3;
     let x0 = world
         .walls
         .get(device.bodies.bodies[bottom].walls[0])
         .origin()
         .x;
-    // every wall's x at the start of shear: rings.csv reports displacements from it
-    let wall_x0: Vec<f64> = world.walls.walls.iter().map(|w| w.origin().x).collect();
-    let reference = Reference {
-        height_m: h0,
-        sigma_v0_kpa: sigma_v0,
-        x0_m: x0,
-        solid_volume_m3: st.solid,
-    };
     let cyclic = sh.mode == "cyclic";
-    let csr = sh.csr.unwrap_or(0.0);
-    let set_cyclic_target = |device: &mut Device, sign: f64| {
-        let target = sign * csr * sigma_v0 * 1e3 * a;
-        device.bodies.bodies[bottom].drive[0] = Drive::Servo(Servo::new(
-            target,
-            -1.0,
-            ServoLaw::Pfc {
-                alpha: sh.servo_gain,
-            },
-            sh.velocity_m_s,
-            1e5,
-        ));
-    };
     if cyclic {
-        set_cyclic_target(device, 1.0);
+        set_cyclic_target(sh, device, sigma_v0, sh.csr.unwrap_or(0.0), 1.0);
     } else {
         device.bodies.bodies[bottom].drive[0] = Drive::Velocity(sh.velocity_m_s);
     }
@@ -827,19 +1030,7 @@ fn shear_stage(
             device.bodies.bodies[b].drive[0] = Drive::Velocity(share * sh.velocity_m_s);
         }
     }
-
-    let mut snapshots = if sh.snapshot_interval_strain_pct > 0.0 {
-        Some(crate::output::vtk::Series::new(&out.join("vtk"))?)
-    } else {
-        None
-    };
-    let mut next_snapshot = 0.0;
-    let mut shear_csv = CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?;
-    let mut rings_csv = CsvOut::create(
-        &out.join("rings.csv"),
-        &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
-    )?;
-    let mut ms_tables = if sc.measurement.enabled {
+    let ms = if sc.measurement.enabled {
         let (bz, tz) = boundary::cap_faces(world, device);
         let axis = world
             .walls
@@ -857,130 +1048,223 @@ fn shear_stage(
     } else {
         None
     };
-    let t_start = world.time;
-    let mut cycle: u32 = 0;
-    let mut phase = 1.0;
-    let mut next_out = 0.0;
-    let mut path = 0.0;
-    let mut last_gamma = 0.0;
-    let mut tau_peak: f64 = 0.0;
-    let (mut ub_sum, mut ub_n) = (0.0, 0usize);
-    let mut top_bottom: f64 = 0.0;
-    let mut liquefied = None;
-    let stopped;
-    let d_mean = 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64;
-    let rho = st.built.materials[st.built.particle_material as usize].density_kg_m3
-        * sc.simulation.density_scaling;
-    let rate = sh.velocity_m_s / h0;
-    let max_steps = (10.0 * sh.target_strain_pct / 100.0 * h0 / sh.velocity_m_s / world.dt) as u64
-        * if cyclic {
-            (sh.max_cycles as u64 + 1) * 4
+    let files = ShearFiles {
+        shear: CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?,
+        rings: CsvOut::create(
+            &out.join("rings.csv"),
+            &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
+        )?,
+        ms,
+        snapshots: if sh.snapshot_interval_strain_pct > 0.0 {
+            Some(crate::output::vtk::Series::new(&out.join("vtk"))?)
         } else {
-            1
-        };
-    let mut n: u64 = 0;
-    let mut record = |world: &World,
-                      device: &Device,
-                      engine: &Engine,
-                      cycle: u32,
-                      ch: &Channels|
-     -> Result<f64> {
-        let ub = quasi_static::unbalanced_ratio(world, &engine.neighbours);
-        let z = quasi_static::coordination(world, &engine.neighbours);
-        let inertial =
-            quasi_static::inertial_number(rate, d_mean, rho, ch.sigma_v_kpa.max(1e-9) * 1e3);
-        let mu = world.interactions.particle[0].tangential_friction();
-        let t = num(world.time - t_start);
-        shear_csv.row([
-            t.clone(),
-            cycle.to_string(),
-            num(ch.gamma_pct),
-            num(ch.tau_kpa),
-            num(ch.sigma_v_kpa),
-            num(ch.ru),
-            num(ch.tau_top_kpa),
-            num(ch.k),
-            num(ch.gamma_actual_pct),
-            num(ch.void_ratio),
-            num(ch.height_m),
-            num(ub),
-            num(z),
-            num(inertial),
-            num(mu),
-            world.steps.to_string(),
-            num(device.bodies.bodies[device.bottom_cap].force.z / -device.area_m2 / 1e3),
-            num(specimen_szz(world, device, engine) / 1e3),
-        ])?;
-        if let Some(m) = ms_tables.as_mut() {
-            m.row(
-                world.time - t_start,
-                ch.gamma_pct,
-                world,
-                &engine.neighbours,
-            )?;
+            None
+        },
+    };
+    let ls = ShearLoop {
+        h0,
+        sigma_v0,
+        x0,
+        // every wall's x at the start of shear: rings.csv reports displacements from it
+        wall_x0: world.walls.walls.iter().map(|w| w.origin().x).collect(),
+        t_start: world.time,
+        cycle: 0,
+        phase: 1.0,
+        next_out: 0.0,
+        path: 0.0,
+        last_gamma: 0.0,
+        tau_peak: 0.0,
+        ub_sum: 0.0,
+        ub_n: 0,
+        top_bottom: 0.0,
+        liquefied: None,
+        n: 0,
+        next_snapshot: 0.0,
+        effects: Vec::new(),
+        lengths: [0; 4],
+        ms: None,
+        frames: Vec::new(),
+    };
+    Ok((ls, files))
+}
+
+/// One output row: shear.csv, the measurement spheres, rings.csv. Returns the unbalanced
+/// force ratio.
+fn record(
+    files: &mut ShearFiles,
+    world: &World,
+    device: &Device,
+    engine: &Engine,
+    ls: &ShearLoop,
+    setup: &ShearSetup,
+    ch: &Channels,
+) -> Result<f64> {
+    let ub = quasi_static::unbalanced_ratio(world, &engine.neighbours);
+    let z = quasi_static::coordination(world, &engine.neighbours);
+    let inertial = quasi_static::inertial_number(
+        setup.rate,
+        setup.d_mean,
+        setup.rho,
+        ch.sigma_v_kpa.max(1e-9) * 1e3,
+    );
+    let mu = world.interactions.particle[0].tangential_friction();
+    let t = num(world.time - ls.t_start);
+    files.shear.row([
+        t.clone(),
+        ls.cycle.to_string(),
+        num(ch.gamma_pct),
+        num(ch.tau_kpa),
+        num(ch.sigma_v_kpa),
+        num(ch.ru),
+        num(ch.tau_top_kpa),
+        num(ch.k),
+        num(ch.gamma_actual_pct),
+        num(ch.void_ratio),
+        num(ch.height_m),
+        num(ub),
+        num(z),
+        num(inertial),
+        num(mu),
+        world.steps.to_string(),
+        num(device.bodies.bodies[device.bottom_cap].force.z / -device.area_m2 / 1e3),
+        num(specimen_szz(world, device, engine) / 1e3),
+    ])?;
+    if let Some(m) = files.ms.as_mut() {
+        m.row(
+            world.time - ls.t_start,
+            ch.gamma_pct,
+            world,
+            &engine.neighbours,
+        )?;
+    }
+    let (bz, _) = boundary::cap_faces(world, device);
+    for b in std::iter::once(&device.bottom_cap)
+        .chain(device.lateral.iter())
+        .chain(std::iter::once(&device.top_cap))
+    {
+        for w in &device.bodies.bodies[*b].walls {
+            let wall = world.walls.get(*w);
+            if wall.name.ends_with("_cap") {
+                continue;
+            }
+            files.rings.row([
+                t.clone(),
+                num(ch.gamma_pct),
+                wall.name.trim_start_matches("ring").to_string(),
+                num((wall.origin().z - bz) * 1e3),
+                num((wall.origin().x - ls.wall_x0[w.0 as usize]) * 1e3),
+            ])?;
         }
-        let (bz, _) = boundary::cap_faces(world, device);
-        for b in std::iter::once(&device.bottom_cap)
-            .chain(device.lateral.iter())
-            .chain(std::iter::once(&device.top_cap))
-        {
-            for w in &device.bodies.bodies[*b].walls {
-                let wall = world.walls.get(*w);
-                if wall.name.ends_with("_cap") {
-                    continue;
-                }
-                rings_csv.row([
-                    t.clone(),
-                    num(ch.gamma_pct),
-                    wall.name.trim_start_matches("ring").to_string(),
-                    num((wall.origin().z - bz) * 1e3),
-                    num((wall.origin().x - wall_x0[w.0 as usize]) * 1e3),
-                ])?;
+    }
+    Ok(ub)
+}
+
+fn shear_stage(
+    st: &Stages,
+    r: &mut Consolidated,
+    mut effects_list: Vec<Box<dyn Effect>>,
+    progress: &mut Progress,
+    out: &Path,
+    saver: Option<&ShearSaver>,
+    resume: Option<ShearLoop>,
+) -> Result<ShearOutcome> {
+    let sc = &st.sc;
+    let sh = &sc.shear;
+    let names: Vec<String> = effects_list.iter().map(|e| e.name().to_string()).collect();
+    let snapshots = sh.snapshot_interval_strain_pct > 0.0;
+    let (mut ls, mut files) = match resume {
+        Some(ls) => {
+            for (e, s) in effects_list.iter_mut().zip(&ls.effects) {
+                e.restore(s);
+            }
+            let files = ShearFiles::reopen(out, &ls, snapshots)?;
+            (ls, files)
+        }
+        None => begin_shear(st, r, &mut effects_list, out)?,
+    };
+    let reference = Reference {
+        height_m: ls.h0,
+        sigma_v0_kpa: ls.sigma_v0,
+        x0_m: ls.x0,
+        solid_volume_m3: st.solid,
+    };
+    let cyclic = sh.mode == "cyclic";
+    let setup = ShearSetup {
+        cyclic,
+        csr: sh.csr.unwrap_or(0.0),
+        rate: sh.velocity_m_s / ls.h0,
+        d_mean: 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64,
+        rho: st.built.materials[st.built.particle_material as usize].density_kg_m3
+            * sc.simulation.density_scaling,
+        max_steps: (10.0 * sh.target_strain_pct / 100.0 * ls.h0 / sh.velocity_m_s / r.world.dt)
+            as u64
+            * if cyclic {
+                (sh.max_cycles as u64 + 1) * 4
+            } else {
+                1
+            },
+    };
+    let stopped;
+    let mut last_save = Instant::now();
+    loop {
+        let Consolidated {
+            world,
+            device,
+            engine,
+            ..
+        } = &mut *r;
+        // a checkpoint at the top of an iteration: resuming re-enters the loop here
+        if let Some(s) = saver {
+            if last_save.elapsed() >= s.interval {
+                ls.effects = effects_list.iter().map(|e| e.state()).collect();
+                files.mark(&mut ls)?;
+                s.specimen
+                    .save_state(&s.path, &s.fingerprint, world, device, engine, Some(&ls))?;
+                last_save = Instant::now();
             }
         }
-        Ok(ub)
-    };
-    loop {
         let ch = channels(world, device, engine, &reference, &effects_list);
         let g = ch.gamma_pct;
-        path += (g - last_gamma).abs();
-        last_gamma = g;
-        tau_peak = tau_peak.max(ch.tau_kpa.abs());
-        if let Some(s) = snapshots.as_mut() {
-            if path >= next_snapshot {
+        ls.path += (g - ls.last_gamma).abs();
+        ls.last_gamma = g;
+        ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
+        if let Some(s) = files.snapshots.as_mut() {
+            if ls.path >= ls.next_snapshot {
                 s.frame(world, g)?;
-                next_snapshot += sh.snapshot_interval_strain_pct;
+                ls.next_snapshot += sh.snapshot_interval_strain_pct;
             }
         }
-        if path >= next_out {
+        if ls.path >= ls.next_out {
             // the seed's check, on output rows once shear is established
-            if path > 0.1 && ch.tau_kpa.abs() > 0.2 * tau_peak {
-                top_bottom = top_bottom.max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
+            if ls.path > 0.1 && ch.tau_kpa.abs() > 0.2 * ls.tau_peak {
+                ls.top_bottom = ls
+                    .top_bottom
+                    .max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
             }
-            let ub = record(world, device, engine, cycle, &ch)?;
+            let ub = record(&mut files, world, device, engine, &ls, &setup, &ch)?;
             if ub.is_finite() {
-                ub_sum += ub;
-                ub_n += 1;
+                ls.ub_sum += ub;
+                ls.ub_n += 1;
             }
-            next_out += sh.output_interval_strain_pct;
+            ls.next_out += sh.output_interval_strain_pct;
         }
-        if cyclic {
-            let ratio = ch.tau_kpa / sigma_v0;
-            if phase > 0.0 && ratio >= csr {
-                phase = -1.0;
-                set_cyclic_target(device, -1.0);
-            } else if phase < 0.0 && ratio <= -csr {
-                phase = 1.0;
-                cycle += 1;
-                set_cyclic_target(device, 1.0);
+        if setup.cyclic {
+            let ratio = ch.tau_kpa / ls.sigma_v0;
+            if ls.phase > 0.0 && ratio >= setup.csr {
+                ls.phase = -1.0;
+                set_cyclic_target(sh, device, ls.sigma_v0, setup.csr, -1.0);
+            } else if ls.phase < 0.0 && ratio <= -setup.csr {
+                ls.phase = 1.0;
+                ls.cycle += 1;
+                set_cyclic_target(sh, device, ls.sigma_v0, setup.csr, 1.0);
             }
-            if g.abs() >= sh.liquefaction_strain_pct && liquefied.is_none() {
-                liquefied = Some(cycle + 1);
+            if g.abs() >= sh.liquefaction_strain_pct && ls.liquefied.is_none() {
+                ls.liquefied = Some(ls.cycle + 1);
             }
             progress.update(
                 "shear",
-                &format!("cycle {}, gamma {g:.3} %", cycle + 1),
-                cycle as f64 / sh.max_cycles as f64,
+                &format!("cycle {}, gamma {g:.3} %", ls.cycle + 1),
+                ls.cycle as f64 / sh.max_cycles as f64,
                 world.steps,
             );
         } else {
@@ -992,41 +1276,48 @@ fn shear_stage(
             );
         }
         // one place for every stop criterion: a last row, then out
-        let stop = if cyclic && liquefied.is_some() {
+        let stop = if setup.cyclic && ls.liquefied.is_some() {
             Some("liquefaction")
-        } else if cyclic && cycle >= sh.max_cycles {
+        } else if setup.cyclic && ls.cycle >= sh.max_cycles {
             Some("cycle_limit")
-        } else if !cyclic && g >= sh.target_strain_pct {
+        } else if !setup.cyclic && g >= sh.target_strain_pct {
             Some("target_strain")
-        } else if n >= max_steps {
+        } else if ls.n >= setup.max_steps {
             Some("step_limit")
         } else {
             None
         };
         if let Some(why) = stop {
-            record(world, device, engine, cycle, &ch)?;
+            record(&mut files, world, device, engine, &ls, &setup, &ch)?;
             stopped = why.to_string();
             break;
         }
-        step_with_effects(world, device, engine, &mut effects_list, g, cycle)?;
-        n += 1;
+        step_with_effects(world, device, engine, &mut effects_list, g, ls.cycle)?;
+        ls.n += 1;
     }
-    shear_csv.finish()?;
-    rings_csv.finish()?;
-    if let Some(m) = ms_tables {
-        m.finish()?;
-    }
-    if let Some(s) = snapshots.as_mut() {
+    let Consolidated {
+        world,
+        device,
+        engine,
+        ..
+    } = &mut *r;
+    if let Some(s) = files.snapshots.as_mut() {
         let g = boundary::sample(world, device, &engine.neighbours, &reference).gamma_pct;
         s.frame(world, g)?;
     }
+    files.shear.finish()?;
+    files.rings.finish()?;
+    if let Some(m) = files.ms {
+        m.finish()?;
+    }
     let ch = channels(world, device, engine, &reference, &effects_list);
-    let unbalanced_mean = if ub_n > 0 {
-        ub_sum / ub_n as f64
+    let unbalanced_mean = if ls.ub_n > 0 {
+        ls.ub_sum / ls.ub_n as f64
     } else {
         f64::NAN
     };
-    let inertial_number = quasi_static::inertial_number(rate, d_mean, rho, sigma_v0 * 1e3);
+    let inertial_number =
+        quasi_static::inertial_number(setup.rate, setup.d_mean, setup.rho, ls.sigma_v0 * 1e3);
     let mut warnings = Vec::new();
     if unbalanced_mean > quasi_static::UNBALANCED_LIMIT {
         warnings.push(format!(
@@ -1040,23 +1331,23 @@ fn shear_stage(
             quasi_static::INERTIAL_LIMIT
         ));
     }
-    if top_bottom > quasi_static::TOP_BOTTOM_LIMIT {
+    if ls.top_bottom > quasi_static::TOP_BOTTOM_LIMIT {
         warnings.push(format!(
             "top and bottom shear stresses differ by up to {:.1} % (seed's limit {:.1} %)",
-            100.0 * top_bottom,
+            100.0 * ls.top_bottom,
             100.0 * quasi_static::TOP_BOTTOM_LIMIT
         ));
     }
     Ok(ShearOutcome {
-        height_m: h0,
-        sigma_v0_kpa: sigma_v0,
-        cycles_to_liquefaction: liquefied,
+        height_m: ls.h0,
+        sigma_v0_kpa: ls.sigma_v0,
+        cycles_to_liquefaction: ls.liquefied,
         stopped_because: stopped,
         gamma_final_pct: ch.gamma_pct,
-        tau_peak_kpa: tau_peak,
+        tau_peak_kpa: ls.tau_peak,
         unbalanced_mean,
         inertial_number,
-        top_bottom,
+        top_bottom: ls.top_bottom,
         warnings,
         effects: names,
     })
@@ -1115,7 +1406,7 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
 }
 
 /// Format version of checkpoint files; a file of another version is refused.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+pub const CHECKPOINT_FORMAT: u32 = 2;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).
@@ -1163,6 +1454,8 @@ struct Checkpoint {
     notes: Vec<String>,
     particles: Particles,
     walls: Vec<WallState>,
+    /// Contact models as they were (effects may change friction during shear).
+    interactions: crate::engine::Interactions,
     gravity: Vec3,
     dt: f64,
     time: f64,
@@ -1173,6 +1466,8 @@ struct Checkpoint {
     lateral: Vec<usize>,
     neighbours: crate::engine::Neighbours,
     primed: bool,
+    /// Where the shear stage stood (a checkpoint taken during shear).
+    shear: Option<ShearLoop>,
 }
 
 impl ConsolidatedSpecimen {
@@ -1180,7 +1475,21 @@ impl ConsolidatedSpecimen {
     /// identifies the scenario and its overrides; [`ConsolidatedSpecimen::load`] checks it.
     pub fn save(&self, path: &Path, fingerprint: &str) -> Result<()> {
         let s = &self.state;
-        let w = &s.world;
+        self.save_state(path, fingerprint, &s.world, &s.device, &s.engine, None)
+    }
+
+    /// Write a checkpoint of this specimen's run at another state (a shear stage under way,
+    /// with where its loop stands).
+    pub(crate) fn save_state(
+        &self,
+        path: &Path,
+        fingerprint: &str,
+        w: &World,
+        device: &Device,
+        engine: &Engine,
+        shear: Option<&ShearLoop>,
+    ) -> Result<()> {
+        let s = &self.state;
         let ck = Checkpoint {
             magic: CHECKPOINT_MAGIC.into(),
             format: CHECKPOINT_FORMAT,
@@ -1220,14 +1529,14 @@ impl ConsolidatedSpecimen {
                     normal_sum: x.normal_sum,
                 })
                 .collect(),
+            interactions: w.interactions.clone(),
             gravity: w.gravity,
             dt: w.dt,
             time: w.time,
             steps: w.steps,
             local_damping: w.local_damping,
             glue_velocity: w.glue_velocity.clone(),
-            bodies: s
-                .device
+            bodies: device
                 .bodies
                 .bodies
                 .iter()
@@ -1243,9 +1552,10 @@ impl ConsolidatedSpecimen {
                     displacement: b.displacement,
                 })
                 .collect(),
-            lateral: s.device.lateral.clone(),
-            neighbours: s.engine.neighbours.clone(),
-            primed: s.engine.is_primed(),
+            lateral: device.lateral.clone(),
+            neighbours: engine.neighbours.clone(),
+            primed: engine.is_primed(),
+            shear: shear.cloned(),
         };
         if let Some(d) = path.parent() {
             std::fs::create_dir_all(d)?;
@@ -1261,6 +1571,17 @@ impl ConsolidatedSpecimen {
         path: &Path,
         fingerprint: &str,
     ) -> Result<Self> {
+        Ok(Self::load_any(sc, scenario_dir, path, fingerprint)?.0)
+    }
+
+    /// Read a checkpoint, consolidated or taken during shear (then with where the shear loop
+    /// stood).
+    pub(crate) fn load_any(
+        sc: ShearScenario,
+        scenario_dir: &Path,
+        path: &Path,
+        fingerprint: &str,
+    ) -> Result<(Self, Option<ShearLoop>)> {
         let bytes = std::fs::read(path)
             .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
         let ck: Checkpoint = bincode::deserialize(&bytes).map_err(|e| {
@@ -1296,7 +1617,7 @@ impl ConsolidatedSpecimen {
                 path.display()
             );
         }
-        world.interactions = st.interactions(st.sc.contact.friction, true, true)?;
+        world.interactions = ck.interactions;
         world.particles = ck.particles;
         for (w, s) in world.walls.walls.iter_mut().zip(ck.walls) {
             w.pose.translation = parry3d_f64::math::Vector::new(
@@ -1339,22 +1660,25 @@ impl ConsolidatedSpecimen {
         device.lateral = ck.lateral;
         let mut engine = Engine::from_parts(st.built.broadphase, ck.neighbours, ck.primed);
         engine.guard = st.sc.guard()?;
-        Ok(Self {
-            stages: st,
-            state: Consolidated {
-                world,
-                device,
-                engine,
-                void_ratio: ck.void_ratio,
-                rows: ck.rows,
-                notes: ck.notes,
+        Ok((
+            Self {
+                stages: st,
+                state: Consolidated {
+                    world,
+                    device,
+                    engine,
+                    void_ratio: ck.void_ratio,
+                    rows: ck.rows,
+                    notes: ck.notes,
+                },
+                seed: ck.seed,
+                best_mu: ck.best_mu,
+                tries: ck.tries,
+                warnings: ck.warnings,
+                elapsed_s: ck.elapsed_s,
+                coordination: ck.coordination,
             },
-            seed: ck.seed,
-            best_mu: ck.best_mu,
-            tries: ck.tries,
-            warnings: ck.warnings,
-            elapsed_s: ck.elapsed_s,
-            coordination: ck.coordination,
-        })
+            ck.shear,
+        ))
     }
 }

@@ -71,6 +71,9 @@ pub struct NumericsSpec {
     /// Mass scaling factor for all stages (1 = none); the inertial number is reported.
     #[serde(default = "unit")]
     pub density_scaling: f64,
+    /// Wall-clock seconds between checkpoints of the shear stage (`checkpoints/shear.ckpt`).
+    #[serde(default = "checkpoint_interval")]
+    pub checkpoint_interval_s: f64,
     /// Runaway guard: largest overlap as a fraction of the smaller radius.
     #[serde(default = "super::common::guard_overlap")]
     pub max_overlap_fraction: f64,
@@ -79,6 +82,9 @@ pub struct NumericsSpec {
     pub max_speed_m_s: f64,
 }
 
+fn checkpoint_interval() -> f64 {
+    300.0
+}
 fn safety() -> f64 {
     timestep::DEFAULT_SAFETY
 }
@@ -406,6 +412,7 @@ impl ShearScenario {
         let mut sim = self.simulation.clone();
         sim.max_overlap_fraction = 0.0;
         sim.max_speed_m_s = 0.0;
+        sim.checkpoint_interval_s = 0.0;
         format!(
             "seed {seed}\n{sim:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}",
             self.materials,
@@ -451,6 +458,12 @@ impl ShearScenario {
         }
         vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?;
         self.guard()?;
+        if !(s.checkpoint_interval_s > 0.0 && s.checkpoint_interval_s.is_finite()) {
+            bail!(
+                "simulation.checkpoint_interval_s = {} must be a positive number of seconds",
+                s.checkpoint_interval_s
+            );
+        }
         let m = &self.measurement;
         for (v, k) in [
             (m.ms1_diameter_d50, "ms1_diameter_d50"),

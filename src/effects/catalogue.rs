@@ -126,7 +126,7 @@ pub fn builtin() -> Catalogue {
             signature: "Smaller excursions of r_u (both signs), softer stress path.",
             shear_only: true,
         },
-        |v| Ok(Box::new(VerticalCompliance { stiffness: v["stiffness_n_m"], z0: None, f0: 0.0 })),
+        |v| Ok(Box::new(VerticalCompliance { stiffness: v["stiffness_n_m"], z0: None, f0: 0.0, k0: 0.0 })),
     );
     c.register(
         EffectInfo {
@@ -351,23 +351,30 @@ impl Effect for RingRingFriction {
 
 struct VerticalCompliance {
     stiffness: f64,
+    /// Cap position, force and contact stiffness when shear began.
     z0: Option<f64>,
     f0: f64,
+    k0: f64,
 }
+
+/// Largest speed of a compliant top cap (m/s), as the consolidation servo's default.
+const COMPLIANT_CAP_SPEED: f64 = 0.05;
+
 impl Effect for VerticalCompliance {
     fn name(&self) -> &str {
         "vertical_compliance"
     }
     fn state(&self) -> Vec<f64> {
         match self.z0 {
-            Some(z0) => vec![z0, self.f0],
+            Some(z0) => vec![z0, self.f0, self.k0],
             None => Vec::new(),
         }
     }
     fn restore(&mut self, state: &[f64]) {
-        if let [z0, f0] = state {
+        if let [z0, f0, k0] = state {
             self.z0 = Some(*z0);
             self.f0 = *f0;
+            self.k0 = *k0;
         }
     }
     fn each_step(&mut self, ctx: &mut RunCtx) {
@@ -382,14 +389,20 @@ impl Effect for VerticalCompliance {
             None => {
                 self.z0 = Some(z);
                 self.f0 = b.force.z;
+                self.k0 = b.stiffness.max(0.0);
                 (z, b.force.z)
             }
         };
         let target = z0 + (b.force.z - f0) / self.stiffness;
         // relax towards the spring's position: the specimen is stiffer than the spring, and a
-        // full jump would overshoot and grow; k / (k + k_contacts) converges
-        let relax = self.stiffness / (self.stiffness + b.stiffness.max(0.0));
-        b.drive[2] = Drive::Velocity(relax * (target - z) / ctx.world.dt);
+        // full jump would overshoot and grow; k / (k + k_contacts) converges. The contact
+        // stiffness is floored at a tenth of its value when shear began (a cap that loses its
+        // contacts for a step must not jump), and the speed is limited.
+        let kc = b.stiffness.max(0.1 * self.k0);
+        let relax = self.stiffness / (self.stiffness + kc);
+        let v =
+            (relax * (target - z) / ctx.world.dt).clamp(-COMPLIANT_CAP_SPEED, COMPLIANT_CAP_SPEED);
+        b.drive[2] = Drive::Velocity(v);
     }
 }
 

@@ -526,9 +526,12 @@ fn run(cli: Cli) -> Result<()> {
                 &study.work.join("calibrate.json"),
                 serde_json::to_string_pretty(&c)?.as_bytes(),
             )?;
+            let calibrated = study.work.join("calibrated.toml");
+            write_calibrated(&path, &set, &c, &calibrated)?;
             if json {
                 println!("{}", serde_json::to_string(&c)?);
             } else {
+                println!("  calibrated scenario: {}", calibrated.display());
                 let p: Vec<String> = c
                     .params
                     .iter()
@@ -696,4 +699,55 @@ fn study(
     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mut progress = sheardem::protocol::progress::Progress::new(quiet);
     sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, seed, &mut progress)
+}
+
+/// The scenario with its `--set` overrides and the calibrated effect, as a file the next run
+/// starts from (a TST table is referred to by its absolute path, so the file works anywhere).
+fn write_calibrated(
+    scenario: &Path,
+    set: &[String],
+    c: &sheardem::lab::calibrate::Calibration,
+    out: &Path,
+) -> Result<()> {
+    let text = std::fs::read_to_string(scenario)?;
+    let mut table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: invalid TOML", scenario.display()))?;
+    for o in set {
+        sheardem::scenario::apply_override(&mut table, o)?;
+    }
+    if c.params.is_empty() {
+        sheardem::scenario::apply_override(
+            &mut table,
+            &format!("effects.{}.enabled=true", c.effect),
+        )?;
+    }
+    for (k, v) in &c.params {
+        sheardem::scenario::apply_override(&mut table, &format!("effects.{}.{k}={v:e}", c.effect))?;
+    }
+    let tst = table
+        .get("specimen")
+        .and_then(|s| s.get("tst_table"))
+        .and_then(|t| t.as_str())
+        .map(PathBuf::from);
+    if let Some(rel) = tst.filter(|p| p.is_relative()) {
+        let dir = scenario.parent().unwrap_or(Path::new("."));
+        let abs = std::fs::canonicalize(dir.join(&rel))
+            .with_context(|| format!("specimen.tst_table {}", rel.display()))?;
+        sheardem::scenario::apply_override(
+            &mut table,
+            &format!("specimen.tst_table=\"{}\"", abs.display()),
+        )?;
+    }
+    let header = format!(
+        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
+        scenario.display(),
+        c.effect,
+        c.error_before,
+        c.error_after
+    );
+    sheardem::output::write_atomic(
+        out,
+        (header + &toml::to_string(&table).context("cannot write the calibrated scenario")?)
+            .as_bytes(),
+    )
 }

@@ -274,6 +274,15 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     );
     let fitted = c["params"]["mu"].as_f64().unwrap();
     assert!((fitted - 0.2).abs() < 0.1, "fitted mu {fitted}");
+    // the calibrated scenario is written beside the runs and loads with the fitted effect
+    let next = cal.join("calibrated.toml");
+    match sheardem::scenario::load(&next, &[]).unwrap() {
+        sheardem::scenario::Scenario::Shear(s) => {
+            let mu = s.effects["ring_friction"]["mu"].as_float().unwrap();
+            assert!((mu - fitted).abs() <= 1e-12 * fitted, "{mu} vs {fitted}");
+        }
+        _ => panic!("{} is not a simple-shear scenario", next.display()),
+    }
 
     // the report of the calibration: its best run against the data, the falling error
     sheardem_ok(&[

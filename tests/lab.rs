@@ -318,3 +318,87 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     assert_eq!(bars["data-points"], ranking.len().to_string());
     assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
 }
+
+/// The bar for one hidden effect, on the small dense box: measurements from another
+/// packing with 1.5 % noise and a compliant top cap (2.5e7 N/m) the model lacks. diagnose ranks
+/// it first; calibrate, from diagnose's estimate, recovers the stiffness within 25 %, cuts the
+/// error at least 3 x and ends within 1.5 x of the floor (the true model on the model's own
+/// packing against the same data).
+#[test]
+fn hidden_compliant_cap_is_ranked_first_and_recovered() {
+    let t = tmp();
+    let sc = "scenarios/quick/shear_box/lab-box.toml";
+    let truth = 2.5e7;
+    let lab = t.path().join("lab.csv");
+    sheardem_ok(&[
+        "synth",
+        sc,
+        "--out",
+        lab.to_str().unwrap(),
+        "--set",
+        &format!("effects.vertical_compliance.stiffness_n_m={truth}"),
+        "--noise",
+        "0.015",
+        "--quiet",
+    ]);
+    let d: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
+        "diagnose",
+        sc,
+        "--measured",
+        lab.to_str().unwrap(),
+        "--out",
+        t.path().join("diag").to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let first = &d["ranking"][0];
+    assert_eq!(first["effect"], "vertical_compliance", "{d}");
+    let estimate = first["estimate"]["stiffness_n_m"].as_f64().unwrap();
+    let c: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
+        "calibrate",
+        sc,
+        "--measured",
+        lab.to_str().unwrap(),
+        "--with",
+        "vertical_compliance",
+        "--start",
+        &format!("{estimate}"),
+        "--iterations",
+        "6",
+        "--out",
+        t.path().join("cal").to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let fitted = c["params"]["stiffness_n_m"].as_f64().unwrap();
+    assert!(
+        (fitted / truth - 1.0).abs() < 0.25,
+        "fitted {fitted:.3e} N/m for {truth:.3e}"
+    );
+    let (before, after) = (
+        c["error_before"].as_f64().unwrap(),
+        c["error_after"].as_f64().unwrap(),
+    );
+    assert!(before > 3.0 * after, "error {before} -> {after}");
+    let floor_run = t.path().join("floor");
+    sheardem_ok(&[
+        "run",
+        sc,
+        "--out",
+        floor_run.to_str().unwrap(),
+        "--quiet",
+        "--set",
+        &format!("effects.vertical_compliance.stiffness_n_m={truth}"),
+    ]);
+    let floor: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
+        "compare",
+        "--measured",
+        lab.to_str().unwrap(),
+        "--simulated",
+        floor_run.to_str().unwrap(),
+        "--json",
+    ]))
+    .unwrap();
+    let floor = floor["error"].as_f64().unwrap();
+    assert!(after < 1.5 * floor, "error after {after} vs floor {floor}");
+}

@@ -177,6 +177,12 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
     };
     let cycles = r.shear.last().unwrap()["cycle"].parse::<u64>().unwrap();
     assert!(cycles >= 5, "only {cycles} cycles");
+    // the report of a cyclic run has its loops and r_u per cycle, one point per cycle begun
+    sheardem_ok(&["report", r.dir.to_str().unwrap()]);
+    let html = std::fs::read_to_string(r.dir.join("report.html")).unwrap();
+    let figs = crate::report::figures(&html);
+    assert_eq!(figs["ru-cycles"]["data-points"], (cycles + 1).to_string());
+    assert!(html.contains("cyclic loops"));
     assert!(
         ru_at(2) > 0.0 && ru_at(cycles) > 2.0 * ru_at(2),
         "r_u {} after cycle 2, {} at the end",

@@ -96,28 +96,39 @@ pub fn calibrate(
         });
     };
     let lo0 = p.default.unwrap_or(p.min).max(p.min);
-    let (mut lo, mut hi) = match start {
+    // a parameter whose range spans many decades of its probe (a stiffness, a force) is
+    // searched on a log scale over a wider bracket: diagnose's estimate of such a parameter
+    // can be off by a factor of a few
+    let scale = p.max / p.probe.max(f64::MIN_POSITIVE) > 1e3;
+    let (lo, hi) = match start {
+        Some(s) if scale && s > 0.0 => ((s * 0.25).max(lo0), (s * 4.0).min(p.max)),
         Some(s) => ((s * 0.25).max(lo0), (s * 2.0).min(p.max).max(lo0 + 1e-12)),
+        None if scale => ((p.probe * 0.1).max(lo0), p.max.min(10.0 * p.probe)),
         None => (lo0, p.max.min(4.0 * p.probe)),
     };
+    let log = scale && lo > 0.0;
+    let to = |x: f64| if log { x.ln() } else { x };
+    let from = move |u: f64| if log { u.exp() } else { u };
+    let (mut lo, mut hi) = (to(lo), to(hi));
+    let mut eval = |u: f64, history: &mut Vec<Iteration>| eval(Some(from(u)), history);
     let g = 0.5 * (5f64.sqrt() - 1.0);
     let mut x1 = hi - g * (hi - lo);
     let mut x2 = lo + g * (hi - lo);
-    let mut f1 = eval(Some(x1), &mut history)?;
-    let mut f2 = eval(Some(x2), &mut history)?;
+    let mut f1 = eval(x1, &mut history)?;
+    let mut f2 = eval(x2, &mut history)?;
     for _ in 2..iterations.max(2) {
         if f1 <= f2 {
             hi = x2;
             x2 = x1;
             f2 = f1;
             x1 = hi - g * (hi - lo);
-            f1 = eval(Some(x1), &mut history)?;
+            f1 = eval(x1, &mut history)?;
         } else {
             lo = x1;
             x1 = x2;
             f1 = f2;
             x2 = lo + g * (hi - lo);
-            f2 = eval(Some(x2), &mut history)?;
+            f2 = eval(x2, &mut history)?;
         }
     }
     let best = history

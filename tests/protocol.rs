@@ -141,14 +141,19 @@ fn dense_gravel_dilates_without_softening() {
     );
 }
 
-/// The quick loose twin contracts first (positive r_u) and then passes a phase
-/// transformation into dilation. Post-peak softening, which the seed's full-size loose
-/// specimens show, is not reproduced by this quick twin (see the notes on the issue).
+/// The quick loose twin contracts first (positive r_u), passes a phase transformation into
+/// dilation and softens after its peak, as the seed's loose specimens do.
 #[test]
 fn loose_gravel_builds_pore_pressure_then_transforms() {
     let r = quick("gravel/mono-100kPa-Dr49", &[]);
     let dense = quick("gravel/mono-100kPa-Dr87", &[]);
-    assert!(ru_max(r) > 0.03, "largest r_u {}", ru_max(r));
+    assert!(ru_max(r) > 0.1, "largest r_u {}", ru_max(r));
+    let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
+    let last = f(r.shear.last().unwrap(), "tau_kpa");
+    assert!(
+        last < 0.98 * peak,
+        "no softening: {last} kPa at the end, peak {peak}"
+    );
     let last = f(r.shear.last().unwrap(), "ru");
     assert!(
         last < ru_max(r) - 0.1,

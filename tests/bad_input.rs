@@ -23,6 +23,31 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
             "rings",
         ),
         (
+            "rings-huge.toml",
+            good.replace("rings = 8", "rings = 2000000000"),
+            "device.stacked_ring.rings = 2000000000 must be between 1 and 10000",
+        ),
+        (
+            "count-huge.toml",
+            good.replace("count = 1000", "count = 9000000000"),
+            "specimen.count = 9000000000 exceeds the largest specimen",
+        ),
+        (
+            "ms-diameter.toml",
+            format!("{good}\n[measurement]\nms_diameter_d50 = -1.0\n"),
+            "measurement.ms_diameter_d50 = -1 must be a positive number of D50",
+        ),
+        (
+            "checkpoint-interval.toml",
+            good.replace("dt_s = 1e-06", "dt_s = 1e-06\ncheckpoint_interval_s = 0.0"),
+            "simulation.checkpoint_interval_s = 0 must be a positive number of seconds",
+        ),
+        (
+            "guard-speed.toml",
+            good.replace("dt_s = 1e-06", "dt_s = 1e-06\nmax_speed_m_s = -1.0"),
+            "simulation.max_speed_m_s = -1 must be a positive speed",
+        ),
+        (
             "ring-mass.toml",
             good.replace("ring_mass_kg = 0.584", "ring_mass_kg = -1.0"),
             "ring_mass_kg",

@@ -169,7 +169,8 @@ fn loose_gravel_builds_pore_pressure_then_transforms() {
 }
 
 /// Stress-controlled cycles at CSR 0.095 accumulate pore pressure cycle after cycle. (The
-/// quick twin does not liquefy within 10 cycles; see the notes on the issue.)
+/// quick twin reaches r_u 0.2 but does not liquefy within 10 cycles; see the notes on the
+/// issue.)
 #[test]
 fn cyclic_loose_gravel_accumulates_pore_pressure() {
     let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
@@ -188,8 +189,18 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
     let figs = crate::report::figures(&html);
     assert_eq!(figs["ru-cycles"]["data-points"], (cycles + 1).to_string());
     assert!(html.contains("cyclic loops"));
+    // r_u grows cycle after cycle (the largest r_u of each cycle never falls back by more
+    // than 0.01) and ends well above its value in cycle 2
+    for c in 1..cycles {
+        assert!(
+            ru_at(c + 1) > ru_at(c) - 0.01,
+            "r_u fell from {} in cycle {c} to {}",
+            ru_at(c),
+            ru_at(c + 1)
+        );
+    }
     assert!(
-        ru_at(2) > 0.0 && ru_at(cycles) > 2.0 * ru_at(2),
+        ru_at(2) > 0.0 && ru_at(cycles) > ru_at(2) + 0.05 && ru_at(cycles) > 0.15,
         "r_u {} after cycle 2, {} at the end",
         ru_at(2),
         ru_at(cycles)

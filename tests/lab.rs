@@ -207,15 +207,7 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     let t = tmp();
     let lab = t.path().join("lab.csv");
     let sc = "scenarios/quick/shear_box/steel-box.toml";
-    sheardem_ok(&[
-        "synth",
-        sc,
-        "--out",
-        lab.to_str().unwrap(),
-        "--set",
-        "effects.ring_friction.mu=0.2",
-        "--quiet",
-    ]);
+    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.0);
     let out = t.path().join("diag");
     let json = sheardem_ok(&[
         "diagnose",
@@ -330,17 +322,12 @@ fn hidden_compliant_cap_is_ranked_first_and_recovered() {
     let sc = "scenarios/quick/shear_box/lab-box.toml";
     let truth = 2.5e7;
     let lab = t.path().join("lab.csv");
-    sheardem_ok(&[
-        "synth",
+    synth_hidden(
         sc,
-        "--out",
-        lab.to_str().unwrap(),
-        "--set",
+        &lab,
         &format!("effects.vertical_compliance.stiffness_n_m={truth}"),
-        "--noise",
-        "0.015",
-        "--quiet",
-    ]);
+        0.015,
+    );
     let d: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
         "diagnose",
         sc,

@@ -154,17 +154,7 @@ fn report_of_a_quick_run_with_measurements() {
     sheardem_ok(&["run", sc, "--out", run.to_str().unwrap(), "--quiet"]);
     // the "laboratory" had rough walls
     let lab = t.path().join("lab.csv");
-    sheardem_ok(&[
-        "synth",
-        sc,
-        "--out",
-        lab.to_str().unwrap(),
-        "--set",
-        "effects.ring_friction.mu=0.2",
-        "--noise",
-        "0.01",
-        "--quiet",
-    ]);
+    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.01);
     sheardem_ok(&[
         "report",
         run.to_str().unwrap(),

@@ -81,19 +81,7 @@ pub fn calibrate(
     };
     let Some(p) = info.params.first() else {
         eval(None, &mut history)?;
-        let best = history
-            .iter()
-            .skip(1)
-            .min_by(|a, b| a.error.total_cmp(&b.error))
-            .unwrap()
-            .clone();
-        return Ok(Calibration {
-            effect: effect.into(),
-            params: best.params.clone(),
-            error_before: base.error,
-            error_after: best.error.min(base.error),
-            history,
-        });
+        return Ok(finish(effect, history));
     };
     let lo0 = p.default.unwrap_or(p.min).max(p.min);
     // a parameter whose range spans many decades of its probe (a stiffness, a force) is
@@ -131,17 +119,22 @@ pub fn calibrate(
             f2 = eval(x2, &mut history)?;
         }
     }
-    let best = history
+    Ok(finish(effect, history))
+}
+
+/// The best run with the effect (the history's first entry is the run without it): its
+/// parameters and error, beside the error without the effect.
+fn finish(effect: &str, history: Vec<Iteration>) -> Calibration {
+    let best = history[1..]
         .iter()
-        .skip(1)
         .min_by(|a, b| a.error.total_cmp(&b.error))
-        .unwrap()
+        .expect("at least one run with the effect")
         .clone();
-    Ok(Calibration {
+    Calibration {
         effect: effect.into(),
-        params: best.params.clone(),
-        error_before: base.error,
+        params: best.params,
+        error_before: history[0].error,
         error_after: best.error,
         history,
-    })
+    }
 }

@@ -83,3 +83,20 @@ pub fn expect_error(args: &[&str], needle: &str) {
         "{err}"
     );
 }
+
+/// Synthesise laboratory measurements of `scenario` into `out` with one hidden effect
+/// (`effects.NAME.PARAM=VALUE`) and relative `noise`.
+pub fn synth_hidden(scenario: &str, out: &Path, hidden: &str, noise: f64) {
+    let noise = noise.to_string();
+    sheardem_ok(&[
+        "synth",
+        scenario,
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        hidden,
+        "--noise",
+        &noise,
+        "--quiet",
+    ]);
+}

@@ -57,7 +57,7 @@ impl ContactModel {
     ///
     /// Order: normal -> normal dashpot -> clamp (no tension, if set) -> tangential with Coulomb
     /// limit mu * F_n(elastic) -> rolling with limit mu_r R* F_n(elastic).
-    #[inline]
+    #[inline(always)]
     pub fn evaluate(&self, kin: &Kinematics, dt: f64, history: &mut History) -> ContactForce {
         let nr = self.normal.response(kin.overlap, kin.radius_eff);
         let gn = Dashpot::coefficient(self.damping.normal_ratio, kin.mass_eff, nr.stiffness);

@@ -36,13 +36,13 @@ pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt:
 }
 
 /// Clear a slot that is not in contact. Most such slots were already clear: test before
-/// writing, so that they cost a read instead of a write of the whole slot.
+/// writing, so that they cost one read instead of a write of the whole slot. History is only
+/// ever held by a slot in contact at its last evaluation (rebuilds carry the output with the
+/// history), so the output's overlap tells whether either needs clearing.
 #[inline]
 fn clear(h: &mut History, out: &mut SlotForce) {
     if out.overlap != 0.0 {
         *out = SlotForce::default();
-    }
-    if h.ft != Vec3::zeros() || h.mr != Vec3::zeros() {
         *h = History::default();
     }
 }
@@ -67,17 +67,21 @@ fn pair_force(
         return;
     }
     let dist = dist2.sqrt();
-    let n = d / dist;
+    // one division instead of three (nalgebra divides component by component)
+    let n = d * (1.0 / dist);
     let overlap = rs - dist;
     let (li, lj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
     let vci = p.vel[i] + p.omega[i].cross(&(n * li));
     let vcj = p.vel[j] - p.omega[j].cross(&(n * lj));
     let (mi, mj) = (p.mass[i], p.mass[j]);
+    let ms = mi + mj;
+    // R* = ri rj / rs and m* = mi mj / ms with one division
+    let q = 1.0 / (rs * ms);
     let kin = Kinematics {
         normal: n,
         overlap,
-        radius_eff: ri * rj / rs,
-        mass_eff: mi * mj / (mi + mj),
+        radius_eff: ri * rj * ms * q,
+        mass_eff: mi * mj * rs * q,
         v_rel: vcj - vci,
         w_rel: p.omega[j] - p.omega[i],
         mu_r: inter.mu_r_mix.mix(p.mu_r[i], p.mu_r[j]),

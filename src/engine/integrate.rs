@@ -10,8 +10,19 @@ use rayon::prelude::*;
 /// Half a velocity update: `v += F dt/2 / m`, `w += M dt/2 / I`; glued particles take their
 /// group's x and y velocity, spin-locked ones keep zero spin.
 pub fn half_kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
+    kick(p, dt, glue_velocity, false);
+}
+
+/// Half a velocity update followed by the position update with the new velocity,
+/// `x += v(t + dt/2) dt`, in one pass over the particles.
+pub fn half_kick_drift(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
+    kick(p, dt, glue_velocity, true);
+}
+
+fn kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3], drift: bool) {
     let h = 0.5 * dt;
     let Particles {
+        pos,
         vel,
         omega,
         force,
@@ -25,9 +36,10 @@ pub fn half_kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
     let n = vel.len();
     vel.par_iter_mut()
         .zip(omega.par_iter_mut())
+        .zip(pos.par_iter_mut())
         .enumerate()
         .with_min_len(super::grain(n, 1024))
-        .for_each(|(i, (v, w))| {
+        .for_each(|(i, ((v, w), x))| {
             *v += force[i] * (h / mass[i]);
             *w += torque[i] * (h / inertia[i]);
             if glue[i] > 0 {
@@ -38,15 +50,8 @@ pub fn half_kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
             if spin_lock[i] {
                 *w = Vec3::zeros();
             }
+            if drift {
+                *x += *v * dt;
+            }
         });
-}
-
-/// Position update with the half-step velocity: `x += v dt`.
-pub fn drift(p: &mut Particles, dt: f64) {
-    let Particles { pos, vel, .. } = p;
-    let n = pos.len();
-    pos.par_iter_mut()
-        .zip(vel.par_iter())
-        .with_min_len(super::grain(n, 1024))
-        .for_each(|(x, v)| *x += v * dt);
 }

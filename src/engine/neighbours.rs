@@ -5,7 +5,9 @@
 //! skin (or a particle and a wall together more than the whole skin) since the last build.
 //! History lives in the list slots, keyed by the ordered pair `(i, j)` (`i < j`) or
 //! `(particle, wall)`: a rebuild carries it across by a merge of the two sorted lists, so a
-//! contact keeps its shear spring whatever the broad phase does.
+//! contact keeps its shear spring whatever the broad phase does. The slot's last output goes
+//! with it: a slot holds history only while its output says it is in contact, which lets the
+//! force stage skip the history of slots that stay apart.
 use super::broad_phase::BroadPhase;
 use super::walls::WallSet;
 use crate::device::parts::dispatcher;
@@ -165,6 +167,7 @@ impl Neighbours {
 
     fn merge_pairs(&mut self, pairs: &[(u32, u32)], n: usize) {
         let mut hist = Vec::with_capacity(pairs.len());
+        let mut out = Vec::with_capacity(pairs.len());
         let mut k = 0;
         for &(i, j) in pairs {
             while k < self.pi.len() && (self.pi[k], self.pj[k]) < (i, j) {
@@ -172,14 +175,16 @@ impl Neighbours {
             }
             if k < self.pi.len() && (self.pi[k], self.pj[k]) == (i, j) {
                 hist.push(self.pair_history[k]);
+                out.push(self.pair_force[k]);
             } else {
                 hist.push(History::default());
+                out.push(SlotForce::default());
             }
         }
         self.pi = pairs.iter().map(|p| p.0).collect();
         self.pj = pairs.iter().map(|p| p.1).collect();
         self.pair_history = hist;
-        self.pair_force = vec![SlotForce::default(); pairs.len()];
+        self.pair_force = out;
         self.i_start = starts(&self.pi, n);
         // slots grouped by second particle, ascending slot index inside each group
         let mut count = vec![0u32; n + 1];
@@ -199,6 +204,7 @@ impl Neighbours {
 
     fn merge_walls(&mut self, pairs: &[(u32, u16)], n: usize) {
         let mut hist = Vec::with_capacity(pairs.len());
+        let mut out = Vec::with_capacity(pairs.len());
         let mut k = 0;
         for &(p, w) in pairs {
             while k < self.wp.len() && (self.wp[k], self.ww[k]) < (p, w) {
@@ -206,14 +212,16 @@ impl Neighbours {
             }
             if k < self.wp.len() && (self.wp[k], self.ww[k]) == (p, w) {
                 hist.push(self.wall_history[k]);
+                out.push(self.wall_force[k]);
             } else {
                 hist.push(History::default());
+                out.push(SlotForce::default());
             }
         }
         self.wp = pairs.iter().map(|p| p.0).collect();
         self.ww = pairs.iter().map(|p| p.1).collect();
         self.wall_history = hist;
-        self.wall_force = vec![SlotForce::default(); pairs.len()];
+        self.wall_force = out;
         self.w_start = starts(&self.wp, n);
     }
 

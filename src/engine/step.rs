@@ -247,8 +247,7 @@ impl Engine {
         }
         let dt = world.dt;
         let t = Instant::now();
-        integrate::half_kick(&mut world.particles, dt, &world.glue_velocity);
-        integrate::drift(&mut world.particles, dt);
+        integrate::half_kick_drift(&mut world.particles, dt, &world.glue_velocity);
         self.times.integrate += t.elapsed();
         hook.pre_force(world);
         self.refresh_lists(world);

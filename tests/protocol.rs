@@ -168,11 +168,11 @@ fn loose_gravel_builds_pore_pressure_then_transforms() {
     );
 }
 
-/// Stress-controlled cycles at CSR 0.095 accumulate pore pressure cycle after cycle. (The
-/// quick twin reaches r_u 0.2 but does not liquefy within 10 cycles; see the notes on the
-/// issue.)
+/// Stress-controlled cycles at CSR 0.095 on the loose twin: pore pressure accumulates cycle
+/// after cycle until the specimen liquefies (3.75 % single-amplitude strain) within the
+/// seed's range of cycles, with r_u above 0.7.
 #[test]
-fn cyclic_loose_gravel_accumulates_pore_pressure() {
+fn cyclic_loose_gravel_liquefies() {
     let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
     let ru_at = |c: u64| {
         r.shear
@@ -181,8 +181,19 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
             .map(|row| f(row, "ru"))
             .fold(f64::MIN, f64::max)
     };
-    let cycles = r.shear.last().unwrap()["cycle"].parse::<u64>().unwrap();
-    assert!(cycles >= 5, "only {cycles} cycles");
+    assert_eq!(
+        r.summary["stopped_because"].as_str(),
+        Some("liquefaction"),
+        "r_u {} after the last cycle",
+        ru_max(r)
+    );
+    let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
+    // the seed: 4 to 7 cycles; the quick twin at e = 0.7436 takes 5
+    assert!((3..=8).contains(&n), "liquefied in {n} cycles");
+    let last = r.shear.last().unwrap();
+    assert!(f(last, "gamma_pct").abs() >= 3.75 - 1e-9);
+    assert!(ru_max(r) > 0.7, "largest r_u {}", ru_max(r));
+    let cycles = last["cycle"].parse::<u64>().unwrap();
     // the report of a cyclic run has its loops and r_u per cycle, one point per cycle begun
     sheardem_ok(&["report", r.dir.to_str().unwrap()]);
     let html = std::fs::read_to_string(r.dir.join("report.html")).unwrap();
@@ -190,7 +201,7 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
     assert_eq!(figs["ru-cycles"]["data-points"], (cycles + 1).to_string());
     assert!(html.contains("cyclic loops"));
     // r_u grows cycle after cycle (the largest r_u of each cycle never falls back by more
-    // than 0.01) and ends well above its value in cycle 2
+    // than 0.01)
     for c in 1..cycles {
         assert!(
             ru_at(c + 1) > ru_at(c) - 0.01,
@@ -199,12 +210,6 @@ fn cyclic_loose_gravel_accumulates_pore_pressure() {
             ru_at(c + 1)
         );
     }
-    assert!(
-        ru_at(2) > 0.0 && ru_at(cycles) > ru_at(2) + 0.05 && ru_at(cycles) > 0.15,
-        "r_u {} after cycle 2, {} at the end",
-        ru_at(2),
-        ru_at(cycles)
-    );
 }
 
 #[test]

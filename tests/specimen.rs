@@ -99,3 +99,54 @@ fn placement_has_no_overlaps_and_stays_inside() {
         .to_string();
     assert!(e.contains("cannot place"), "{e}");
 }
+
+/// Every scenario file the contract names, full size and quick twin, loads, validates, builds
+/// its device and draws its grains; the full-size ones have the seed's sphere counts and the
+/// twins stay small.
+#[test]
+fn every_contract_scenario_loads_with_the_seeds_counts() {
+    use sheardem::scenario::{parse, Scenario};
+    let mut names: Vec<(String, usize)> = Vec::new();
+    for m in [
+        "A-1", "A-2", "A-3", "A-4", "A-5", "B-1", "B-3", "B-4", "C-4", "D-4",
+    ] {
+        names.push((format!("steel/{m}"), 10_636));
+    }
+    names.push(("steel/A-5-bidisperse".into(), 47_862));
+    names.push(("steel/cyclic-bidisperse".into(), 47_862));
+    for p in [100, 250, 400] {
+        for d in [49, 87] {
+            names.push((format!("gravel/mono-{p}kPa-Dr{d}"), 21_978));
+        }
+        names.push((format!("gravel/cyclic-{p}kPa-Dr49"), 21_978));
+    }
+    names.push(("gravel/cyclic-250kPa-Dr87".into(), 21_978));
+    assert_eq!(names.len(), 22);
+    for (name, full) in names {
+        for (dir, count) in [("scenarios", Some(full)), ("scenarios/quick", None)] {
+            let path = root().join(format!("{dir}/{name}.toml"));
+            let text = std::fs::read_to_string(&path)
+                .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+            let Scenario::Shear(s) =
+                parse(&text, &path, &[]).unwrap_or_else(|e| panic!("{}: {e:#}", path.display()))
+            else {
+                panic!("{} is not a shear scenario", path.display());
+            };
+            s.build_device()
+                .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            let grains = s
+                .specimen
+                .grains(path.parent().unwrap(), s.seed)
+                .unwrap_or_else(|e| panic!("{}: {e:#}", path.display()));
+            match count {
+                Some(n) => assert_eq!(grains.len(), n, "{}", path.display()),
+                None => assert!(
+                    (300..=5_000).contains(&grains.len()),
+                    "{}: {} spheres in a quick twin",
+                    path.display(),
+                    grains.len()
+                ),
+            }
+        }
+    }
+}

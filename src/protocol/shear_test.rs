@@ -723,6 +723,20 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
 }
 
 fn next_friction(tried: &[(f64, f64)], target: f64) -> f64 {
+    // once tries lie on both sides of the target, interpolate between the closest on each
+    // side: the void ratio of a preparation is a noisy function of its friction, and a
+    // secant through the last two tries can leave a bracket it already has
+    let below = tried
+        .iter()
+        .filter(|t| t.1 < target)
+        .max_by(|a, b| a.1.total_cmp(&b.1));
+    let above = tried
+        .iter()
+        .filter(|t| t.1 > target)
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    if let (Some(&(m0, e0)), Some(&(m1, e1))) = (below, above) {
+        return m0 + (target - e0) * (m1 - m0) / (e1 - e0);
+    }
     let (m1, e1) = tried[tried.len() - 1];
     if tried.len() >= 2 {
         let (m0, e0) = tried[tried.len() - 2];

@@ -40,6 +40,24 @@ pub struct BenchReport {
     pub rebuilds: u64,
     /// Seconds per stage: integrate, neighbours, contacts, gather.
     pub stage_s: [f64; 4],
+    /// Engine state per particle in bytes: its arrays and its share of the list indexes.
+    pub bytes_per_particle: usize,
+    /// Engine state per sphere-sphere list slot (a potential contact) in bytes: the pair,
+    /// its history, its last output and its place in the gather's index.
+    pub bytes_per_pair: usize,
+}
+
+/// Bytes of engine state per particle and per sphere-sphere list slot (see [`BenchReport`]).
+pub fn state_bytes() -> (usize, usize) {
+    use crate::engine::neighbours::SlotForce;
+    use std::mem::size_of;
+    // pos, vel, omega, force, torque; radius, mass, inertia, mu_r; material; glue; spin lock
+    let particle = 5 * size_of::<Vec3>() + 4 * size_of::<f64>() + size_of::<u16>() + 2;
+    // list positions and radii at the last build; i, j and wall starts
+    let lists = size_of::<Vec3>() + size_of::<f64>() + 3 * size_of::<u32>();
+    // pi, pj, j_slots; history; output
+    let pair = 3 * size_of::<u32>() + size_of::<contact::History>() + size_of::<SlotForce>();
+    (particle + lists, pair)
 }
 
 /// Read an `x y z radius ...` file (one header line; extra columns ignored).
@@ -174,5 +192,7 @@ pub fn ringpack(path: &Path, steps: u64, kind: BroadPhaseKind, skin: f64) -> Res
             ts.contacts.as_secs_f64(),
             ts.gather.as_secs_f64(),
         ],
+        bytes_per_particle: state_bytes().0,
+        bytes_per_pair: state_bytes().1,
     })
 }

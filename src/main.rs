@@ -631,6 +631,14 @@ fn run(cli: Cli) -> Result<()> {
                     "  stages (s): integrate {:.3}, neighbours {:.3}, contacts {:.3}, gather {:.3}",
                     r.stage_s[0], r.stage_s[1], r.stage_s[2], r.stage_s[3]
                 );
+                println!(
+                    "  state: {} B per particle, {} B per list pair ({:.1} MB for this packing)",
+                    r.bytes_per_particle,
+                    r.bytes_per_pair,
+                    (r.bytes_per_particle * r.particles + r.bytes_per_pair * r.neighbour_pairs)
+                        as f64
+                        / 1e6
+                );
             }
             Ok(())
         }

@@ -141,18 +141,35 @@ fn dense_gravel_dilates_without_softening() {
     );
 }
 
-/// The quick loose twin contracts first (positive r_u), passes a phase transformation into
-/// dilation and softens after its peak, as the seed's loose specimens do.
+/// The quick loose twin contracts first (positive r_u) and softens after an early peak while
+/// it contracts, then passes a phase transformation into dilation, as the seed's loose
+/// specimens do.
 #[test]
 fn loose_gravel_builds_pore_pressure_then_transforms() {
     let r = quick("gravel/mono-100kPa-Dr49", &[]);
     let dense = quick("gravel/mono-100kPa-Dr87", &[]);
     assert!(ru_max(r) > 0.1, "largest r_u {}", ru_max(r));
-    let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
-    let last = f(r.shear.last().unwrap(), "tau_kpa");
+    // while it contracts (up to the largest r_u) the shear stress passes a peak and falls
+    // back: the largest drop below the running maximum, once that maximum is above 5 % of
+    // sigma'_v0 (the dense twin dilates from the start and has no such phase)
+    let sigma0 = r.summary["sigma_v0_kpa"].as_f64().unwrap();
+    let contracting = r
+        .shear
+        .iter()
+        .position(|row| f(row, "ru") == ru_max(r))
+        .unwrap();
+    let (mut top, mut drop) = (f64::MIN, 0.0f64);
+    for row in &r.shear[..=contracting] {
+        let tau = f(row, "tau_kpa");
+        top = top.max(tau);
+        if top > 0.05 * sigma0 {
+            drop = drop.max(1.0 - tau / top);
+        }
+    }
     assert!(
-        last < 0.98 * peak,
-        "no softening: {last} kPa at the end, peak {peak}"
+        drop > 0.05,
+        "no softening after a peak while contracting: largest drop {:.1} %",
+        100.0 * drop
     );
     let last = f(r.shear.last().unwrap(), "ru");
     assert!(

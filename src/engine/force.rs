@@ -109,7 +109,7 @@ pub fn wall_forces(
     inter: &Interactions,
     dt: f64,
 ) {
-    let (wp, ww) = (&nb.wp, &nb.ww);
+    let (wp, ww, nb_seam) = (&nb.wp, &nb.ww, &nb.wall_seam);
     let disp = dispatcher();
     nb.wall_history
         .par_iter_mut()
@@ -138,7 +138,7 @@ pub fn wall_forces(
                     .iter()
                     .any(|a| walls.get(*a).covers(&pw, &nw, SEAM_TOLERANCE, a.0 < w))
             };
-            if contact.dist >= 0.0 || (!wall.adjacent.is_empty() && covered()) {
+            if contact.dist >= 0.0 || (nb_seam.get(s).copied().unwrap_or(true) && covered()) {
                 clear(h, out);
                 return;
             }

@@ -9,6 +9,7 @@
 //! with it: a slot holds history only while its output says it is in contact, which lets the
 //! force stage skip the history of slots that stay apart.
 use super::broad_phase::BroadPhase;
+use super::force::SEAM_TOLERANCE;
 use super::walls::WallSet;
 use crate::device::parts::dispatcher;
 use crate::Vec3;
@@ -73,6 +74,11 @@ pub struct Neighbours {
     pub wall_force: Vec<SlotForce>,
     /// `w_start[p]..w_start[p+1]`: wall slots of particle p.
     pub w_start: Vec<u32>,
+    /// Whether a wall slot's particle was, at the last build, within its radius plus the skin
+    /// of a wall adjacent to the slot's wall: only those slots can meet a seam before the
+    /// next build, so only they test whether an adjacent wall covers their contact.
+    #[serde(default)]
+    pub wall_seam: Vec<bool>,
     /// Positions at the last build.
     ref_pos: Vec<Vec3>,
     /// Radii at the last build.
@@ -156,6 +162,20 @@ impl Neighbours {
         }
         wall_pairs.sort_unstable();
         self.merge_walls(&wall_pairs, n);
+        self.wall_seam = wall_pairs
+            .iter()
+            .map(|&(p, w)| {
+                let c = pos[p as usize];
+                let reach = radius[p as usize] + self.skin + 2.0 * SEAM_TOLERANCE;
+                walls.walls[w as usize].adjacent.iter().any(|a| {
+                    let a = walls.get(*a);
+                    let local = a
+                        .pose
+                        .inverse_transform_point(parry3d_f64::math::Vector::new(c.x, c.y, c.z));
+                    a.shape.distance_to_local_point(local, true) <= reach
+                })
+            })
+            .collect();
 
         self.ref_pos.clear();
         self.ref_pos.extend_from_slice(pos);

@@ -186,21 +186,13 @@ impl Neighbours {
     }
 
     fn merge_pairs(&mut self, pairs: &[(u32, u32)], n: usize) {
-        let mut hist = Vec::with_capacity(pairs.len());
-        let mut out = Vec::with_capacity(pairs.len());
-        let mut k = 0;
-        for &(i, j) in pairs {
-            while k < self.pi.len() && (self.pi[k], self.pj[k]) < (i, j) {
-                k += 1;
-            }
-            if k < self.pi.len() && (self.pi[k], self.pj[k]) == (i, j) {
-                hist.push(self.pair_history[k]);
-                out.push(self.pair_force[k]);
-            } else {
-                hist.push(History::default());
-                out.push(SlotForce::default());
-            }
-        }
+        let (hist, out) = carry_over(
+            |k| (self.pi[k], self.pj[k]),
+            self.pi.len(),
+            pairs,
+            &self.pair_history,
+            &self.pair_force,
+        );
         self.pi = pairs.iter().map(|p| p.0).collect();
         self.pj = pairs.iter().map(|p| p.1).collect();
         self.pair_history = hist;
@@ -223,21 +215,13 @@ impl Neighbours {
     }
 
     fn merge_walls(&mut self, pairs: &[(u32, u16)], n: usize) {
-        let mut hist = Vec::with_capacity(pairs.len());
-        let mut out = Vec::with_capacity(pairs.len());
-        let mut k = 0;
-        for &(p, w) in pairs {
-            while k < self.wp.len() && (self.wp[k], self.ww[k]) < (p, w) {
-                k += 1;
-            }
-            if k < self.wp.len() && (self.wp[k], self.ww[k]) == (p, w) {
-                hist.push(self.wall_history[k]);
-                out.push(self.wall_force[k]);
-            } else {
-                hist.push(History::default());
-                out.push(SlotForce::default());
-            }
-        }
+        let (hist, out) = carry_over(
+            |k| (self.wp[k], self.ww[k]),
+            self.wp.len(),
+            pairs,
+            &self.wall_history,
+            &self.wall_force,
+        );
         self.wp = pairs.iter().map(|p| p.0).collect();
         self.ww = pairs.iter().map(|p| p.1).collect();
         self.wall_history = hist;
@@ -259,6 +243,33 @@ impl Neighbours {
     pub fn invalidate(&mut self) {
         self.ref_pos.clear();
     }
+}
+
+/// History and last output of each new slot: taken from the old slot with the same key (both
+/// key lists sorted), or empty for a new pair.
+fn carry_over<K: Ord + Copy>(
+    old_key: impl Fn(usize) -> K,
+    old_len: usize,
+    keys: &[K],
+    history: &[History],
+    output: &[SlotForce],
+) -> (Vec<History>, Vec<SlotForce>) {
+    let mut hist = Vec::with_capacity(keys.len());
+    let mut out = Vec::with_capacity(keys.len());
+    let mut k = 0;
+    for &key in keys {
+        while k < old_len && old_key(k) < key {
+            k += 1;
+        }
+        if k < old_len && old_key(k) == key {
+            hist.push(history[k]);
+            out.push(output[k]);
+        } else {
+            hist.push(History::default());
+            out.push(SlotForce::default());
+        }
+    }
+    (hist, out)
 }
 
 /// CSR starts of a sorted key list over `n` keys.

@@ -345,42 +345,26 @@ fn run(cli: Cli) -> Result<()> {
             json,
             quiet,
         } => {
-            if points < 2 {
-                bail!("--points {points}: at least 2 are needed");
-            }
             if out.exists() && !force {
                 bail!("{} exists; pass --force to overwrite it", out.display());
             }
-            let Scenario::Shear(mut s) = scenario::load(&path, &set)? else {
+            let Scenario::Shear(s) = scenario::load(&path, &set)? else {
                 bail!("{}: synth needs a simple_shear scenario", path.display());
             };
-            let effects = sheardem::protocol::shear_test::prepare_scenario(&mut s)?;
-            let cyclic = s.shear.mode == "cyclic";
-            let csr = s.shear.csr;
             let seed = seed.unwrap_or(s.seed + 1000);
-            let run_dir = out.with_extension("run");
-            sheardem::output::prepare_dir(&run_dir, true)?;
             let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-            let run = sheardem::protocol::shear_test::ShearRun {
-                scenario: *s,
-                scenario_dir: &scenario_dir,
-                out: &run_dir,
-                seed: Some(seed),
-                progress: sheardem::protocol::progress::Progress::new(quiet || json),
-                checkpoint: None,
-                resume: false,
-            };
-            sheardem::protocol::shear_test::run(run, effects)?;
-            let samples = sheardem::lab::synth::read_run(&run_dir)?;
-            let logged = sheardem::lab::synth::logger(&samples, points, noise, seed)?;
-            let meta = sheardem::lab::synth::metadata(&run_dir, cyclic, csr)?;
-            if let Some(parent) = out.parent() {
-                if !parent.as_os_str().is_empty() {
-                    std::fs::create_dir_all(parent)?;
-                }
-            }
-            sheardem::lab::measured::write(&out, &logged, &meta)?;
-            std::fs::remove_dir_all(&run_dir).ok();
+            let (logged, meta) = sheardem::lab::synth::synthesize(
+                *s,
+                &scenario_dir,
+                &sheardem::effects::builtin(),
+                sheardem::lab::synth::Logger {
+                    seed,
+                    noise,
+                    points,
+                },
+                &out,
+                sheardem::protocol::progress::Progress::new(quiet || json),
+            )?;
             if json {
                 let v = serde_json::json!({
                     "measured": out,
@@ -463,7 +447,10 @@ fn run(cli: Cli) -> Result<()> {
             if json {
                 println!("{}", serde_json::to_string(&d)?);
             } else {
-                println!("baseline error {:.4}; {}", d.baseline_error, d.verdict);
+                println!(
+                    "baseline error {:.4} (scatter between packings {:.4}); {}",
+                    d.baseline_error, d.scatter, d.verdict
+                );
                 for r in &d.ranking {
                     let est: Vec<String> = r
                         .estimate

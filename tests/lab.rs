@@ -389,3 +389,50 @@ fn hidden_compliant_cap_is_ranked_first_and_recovered() {
     let floor = floor["error"].as_f64().unwrap();
     assert!(after < 1.5 * floor, "error after {after} vs floor {floor}");
 }
+
+/// Measurements of the model itself (another packing, 1.5 % noise, no hidden effect): the
+/// model as it is matches them within the scatter between packings, so diagnose must not
+/// claim any effect.
+#[test]
+fn an_absent_effect_is_not_claimed() {
+    let t = tmp();
+    let sc = "scenarios/quick/shear_box/lab-box.toml";
+    let lab = t.path().join("lab.csv");
+    sheardem_ok(&[
+        "synth",
+        sc,
+        "--out",
+        lab.to_str().unwrap(),
+        "--noise",
+        "0.015",
+        "--quiet",
+    ]);
+    let json = sheardem_ok(&[
+        "diagnose",
+        sc,
+        "--measured",
+        lab.to_str().unwrap(),
+        "--out",
+        t.path().join("diag").to_str().unwrap(),
+        "--json",
+    ]);
+    let d: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let scatter = d["scatter"].as_f64().unwrap();
+    assert!(scatter > 0.0, "{json}");
+    for r in d["ranking"].as_array().unwrap() {
+        let explained = r["explained"].as_f64().unwrap();
+        assert!(
+            explained < 0.2,
+            "{} claims {explained}: {json}",
+            r["effect"]
+        );
+    }
+    assert!(
+        d["verdict"].as_str().unwrap().contains("scatter")
+            || d["verdict"]
+                .as_str()
+                .unwrap()
+                .contains("no effect in the catalogue"),
+        "{json}"
+    );
+}

@@ -1,11 +1,14 @@
 //! Fit an effect's parameter to the measurements.
 //!
-//! One-parameter effects are fitted by golden-section search on a bounded interval (the
-//! catalogue's range, narrowed to four times the probe value, or around a start value such
-//! as diagnose's estimate); switches are compared on against off. Every evaluation is a run
-//! and appears in the history with its error.
+//! One-parameter effects are fitted on a bounded interval (the catalogue's range, narrowed to
+//! four times the probe value, or around a start value such as diagnose's estimate) by
+//! refinement around the best point, two runs at a time in parallel: the thirds of the
+//! interval first, then the midpoints between the best point and its neighbours, halving the
+//! spacing every round. Switches are compared on against off. Every evaluation is a run and
+//! appears in the history with its error.
 use super::probe::Study;
 use anyhow::{bail, Result};
+use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -63,24 +66,41 @@ pub fn calibrate(
         error: base.error,
     }];
     report(&history[0]);
-    let mut n = 0;
-    let mut eval = |x: Option<f64>, history: &mut Vec<Iteration>| -> Result<f64> {
-        n += 1;
-        let mut params = BTreeMap::new();
-        if let (Some(x), Some(p)) = (x, info.params.first()) {
-            params.insert(p.name.to_string(), x);
+    // runs of one round go in parallel; they enter the history in order
+    let mut eval = |xs: &[Option<f64>], history: &mut Vec<Iteration>| -> Result<Vec<f64>> {
+        let n0 = history.len();
+        let params: Vec<BTreeMap<String, f64>> = xs
+            .iter()
+            .map(|x| {
+                let mut m = BTreeMap::new();
+                if let (Some(x), Some(p)) = (x, info.params.first()) {
+                    m.insert(p.name.to_string(), *x);
+                }
+                m
+            })
+            .collect();
+        let scored: Vec<Result<f64>> = params
+            .par_iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let tag = format!("calibrate-{:02}", n0 + i);
+                study.score(Some(effect), m, &tag).map(|s| s.error)
+            })
+            .collect();
+        let mut out = Vec::new();
+        for (m, e) in params.into_iter().zip(scored) {
+            let it = Iteration {
+                params: m,
+                error: e?,
+            };
+            report(&it);
+            out.push(it.error);
+            history.push(it);
         }
-        let s = study.score(Some(effect), &params, &format!("calibrate-{n:02}"))?;
-        let it = Iteration {
-            params,
-            error: s.error,
-        };
-        report(&it);
-        history.push(it);
-        Ok(s.error)
+        Ok(out)
     };
     let Some(p) = info.params.first() else {
-        eval(None, &mut history)?;
+        eval(&[None], &mut history)?;
         return Ok(finish(effect, history));
     };
     let lo0 = p.default.unwrap_or(p.min).max(p.min);
@@ -96,28 +116,45 @@ pub fn calibrate(
     };
     let log = scale && lo > 0.0;
     let to = |x: f64| if log { x.ln() } else { x };
-    let from = move |u: f64| if log { u.exp() } else { u };
-    let (mut lo, mut hi) = (to(lo), to(hi));
-    let mut eval = |u: f64, history: &mut Vec<Iteration>| eval(Some(from(u)), history);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let mut x1 = hi - g * (hi - lo);
-    let mut x2 = lo + g * (hi - lo);
-    let mut f1 = eval(x1, &mut history)?;
-    let mut f2 = eval(x2, &mut history)?;
-    for _ in 2..iterations.max(2) {
-        if f1 <= f2 {
-            hi = x2;
-            x2 = x1;
-            f2 = f1;
-            x1 = hi - g * (hi - lo);
-            f1 = eval(x1, &mut history)?;
+    let from = |u: f64| if log { u.exp() } else { u };
+    let (lo, hi) = (to(lo), to(hi));
+    // refinement around the best point: the first round tries the thirds of the bracket,
+    // every later round the midpoints between the best point and its neighbours (the
+    // bracket's ends when it has none), two runs at a time
+    let mut tried: Vec<(f64, f64)> = Vec::new();
+    let mut left = iterations.max(1);
+    while left > 0 {
+        let round: Vec<f64> = if tried.is_empty() {
+            vec![lo + (hi - lo) / 3.0, lo + 2.0 * (hi - lo) / 3.0]
         } else {
-            lo = x1;
-            x1 = x2;
-            f1 = f2;
-            x2 = lo + g * (hi - lo);
-            f2 = eval(x2, &mut history)?;
-        }
+            let b = tried
+                .iter()
+                .copied()
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .unwrap();
+            let below = tried.iter().filter(|t| t.0 < b.0).map(|t| t.0);
+            let above = tried.iter().filter(|t| t.0 > b.0).map(|t| t.0);
+            let l = below.fold(lo, f64::max);
+            let r = above.fold(hi, f64::min);
+            let err = |u: f64| {
+                tried
+                    .iter()
+                    .find(|t| t.0 == u)
+                    .map_or(f64::INFINITY, |t| t.1)
+            };
+            let (a, c) = (0.5 * (l + b.0), 0.5 * (b.0 + r));
+            // one run left: the side whose neighbour scored better
+            if left == 1 && err(r) < err(l) {
+                vec![c, a]
+            } else {
+                vec![a, c]
+            }
+        };
+        let round: Vec<f64> = round.into_iter().take(left).collect();
+        let xs: Vec<Option<f64>> = round.iter().map(|u| Some(from(*u))).collect();
+        let errors = eval(&xs, &mut history)?;
+        left -= round.len();
+        tried.extend(round.into_iter().zip(errors));
     }
     Ok(finish(effect, history))
 }

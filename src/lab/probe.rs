@@ -3,7 +3,7 @@
 //! specimen; the others (friction, rolling resistance, ring coupling) need their own
 //! preparation.
 use super::compare::{compare, Comparison};
-use super::measured::Measured;
+use super::measured::{Measured, Sample};
 use crate::effects::{self, Catalogue, Effect};
 use crate::protocol::progress::Progress;
 use crate::protocol::shear_test::{self, ConsolidatedSpecimen};
@@ -37,10 +37,12 @@ pub struct Scored {
     pub error: f64,
     /// The comparison.
     pub comparison: Comparison,
+    /// The run's own channels, as a laboratory would log them.
+    pub samples: Vec<Sample>,
 }
 
 impl Study {
-    /// Prepare and consolidate the scenario as it is.
+    /// Prepare and consolidate the scenario as it is, with the built-in catalogue.
     pub fn new(
         scenario: ShearScenario,
         scenario_dir: &Path,
@@ -49,8 +51,30 @@ impl Study {
         seed: Option<u64>,
         progress: &mut Progress,
     ) -> Result<Self> {
+        Self::with_catalogue(
+            scenario,
+            scenario_dir,
+            measured,
+            work,
+            seed,
+            effects::builtin(),
+            progress,
+        )
+    }
+
+    /// [`Study::new`] with another catalogue: the built-in effects plus a user's own, which
+    /// diagnose then probes and calibrate can fit like any other.
+    pub fn with_catalogue(
+        scenario: ShearScenario,
+        scenario_dir: &Path,
+        measured: Measured,
+        work: &Path,
+        seed: Option<u64>,
+        catalogue: Catalogue,
+        progress: &mut Progress,
+    ) -> Result<Self> {
         let mut configured = scenario.clone();
-        shear_test::prepare_scenario(&mut configured)?;
+        shear_test::prepare_scenario_with(&mut configured, &catalogue)?;
         std::fs::create_dir_all(work)
             .with_context(|| format!("cannot create {}", work.display()))?;
         let specimen = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
@@ -58,7 +82,7 @@ impl Study {
             scenario,
             scenario_dir: scenario_dir.to_path_buf(),
             measured,
-            catalogue: effects::builtin(),
+            catalogue,
             specimen,
             work: work.to_path_buf(),
             seed,
@@ -115,7 +139,7 @@ impl Study {
                     }
                     shear_test::shear(&self.specimen, list, &out, &mut progress)?;
                 } else {
-                    let list = shear_test::prepare_scenario(&mut sc)?;
+                    let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
                     let run = shear_test::ShearRun {
                         scenario: sc,
                         scenario_dir: &self.scenario_dir,
@@ -130,7 +154,36 @@ impl Study {
                 out.clone()
             }
         };
-        let samples = super::synth::read_run(&sim_dir)?;
+        self.scored(&sim_dir)
+    }
+
+    /// The scenario as it is, prepared from another packing seed (its own preparation and
+    /// consolidation), in sub-folder `tag`.
+    pub fn score_packing(&self, seed: u64, tag: &str) -> Result<Scored> {
+        let out = self.work.join(tag);
+        crate::output::prepare_dir(&out, true)?;
+        let mut sc = self.scenario.clone();
+        let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
+        let run = shear_test::ShearRun {
+            scenario: sc,
+            scenario_dir: &self.scenario_dir,
+            out: &out,
+            seed: Some(seed),
+            progress: Progress::silent(),
+            checkpoint: None,
+            resume: false,
+        };
+        shear_test::run(run, list)?;
+        self.scored(&out)
+    }
+
+    /// The packing seed the model runs with.
+    pub fn model_seed(&self) -> u64 {
+        self.seed.unwrap_or(self.scenario.seed)
+    }
+
+    fn scored(&self, sim_dir: &Path) -> Result<Scored> {
+        let samples = super::synth::read_run(sim_dir)?;
         let sim = Measured {
             samples,
             meta: self.measured.meta.clone(),
@@ -139,6 +192,17 @@ impl Study {
         Ok(Scored {
             error: comparison.error,
             comparison,
+            samples: sim.samples,
         })
+    }
+
+    /// The error one packing of the model scores against another, as if it were the
+    /// measurements: how far apart two specimens of the same model are.
+    pub fn distance(&self, a: &Scored, b: &Scored) -> f64 {
+        let as_measured = |s: &Scored| Measured {
+            samples: s.samples.clone(),
+            meta: self.measured.meta.clone(),
+        };
+        compare(&as_measured(a), &as_measured(b)).error
     }
 }

@@ -4,6 +4,10 @@
 //! r_u), resampled at a fixed time interval like a logger, with optional relative Gaussian
 //! noise on the stresses (r_u follows the noisy sigma'_v).
 use super::measured::{Metadata, Sample};
+use crate::effects::Catalogue;
+use crate::protocol::progress::Progress;
+use crate::protocol::shear_test;
+use crate::scenario::shear::ShearScenario;
 use anyhow::{bail, Context, Result};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
@@ -77,4 +81,60 @@ pub fn metadata(dir: &Path, cyclic: bool, csr: Option<f64>) -> Result<Metadata> 
         csr,
         height_m: s["height_m"].as_f64(),
     })
+}
+
+/// How a synthetic laboratory logs a run.
+#[derive(Debug, Clone, Copy)]
+pub struct Logger {
+    /// Packing seed of the synthetic specimen (also seeds the noise).
+    pub seed: u64,
+    /// Relative noise on the stresses.
+    pub noise: f64,
+    /// Logged points.
+    pub points: usize,
+}
+
+/// Run `sc` (its effects built from `catalogue`) with the logger's packing seed and write
+/// what the laboratory would have measured to `out` (CSV and JSON sidecar). The run itself
+/// goes to a scratch folder beside `out`, removed afterwards.
+pub fn synthesize(
+    mut sc: ShearScenario,
+    scenario_dir: &Path,
+    catalogue: &Catalogue,
+    logger: Logger,
+    out: &Path,
+    progress: Progress,
+) -> Result<(Vec<Sample>, Metadata)> {
+    if logger.points < 2 {
+        bail!("--points {}: at least 2 are needed", logger.points);
+    }
+    if !(0.0..1.0).contains(&logger.noise) {
+        bail!("--noise {} must be in [0, 1)", logger.noise);
+    }
+    let effects = shear_test::prepare_scenario_with(&mut sc, catalogue)?;
+    let cyclic = sc.shear.mode == "cyclic";
+    let csr = sc.shear.csr;
+    let run_dir = out.with_extension("run");
+    crate::output::prepare_dir(&run_dir, true)?;
+    let run = shear_test::ShearRun {
+        scenario: sc,
+        scenario_dir,
+        out: &run_dir,
+        seed: Some(logger.seed),
+        progress,
+        checkpoint: None,
+        resume: false,
+    };
+    shear_test::run(run, effects)?;
+    let samples = read_run(&run_dir)?;
+    let logged = self::logger(&samples, logger.points, logger.noise, logger.seed)?;
+    let meta = metadata(&run_dir, cyclic, csr)?;
+    if let Some(parent) = out.parent() {
+        if !parent.as_os_str().is_empty() {
+            std::fs::create_dir_all(parent)?;
+        }
+    }
+    super::measured::write(out, &logged, &meta)?;
+    std::fs::remove_dir_all(&run_dir).ok();
+    Ok((logged, meta))
 }

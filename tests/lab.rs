@@ -436,3 +436,64 @@ fn an_absent_effect_is_not_claimed() {
         "{json}"
     );
 }
+
+#[path = "../examples/load_cell_crosstalk.rs"]
+#[allow(dead_code)]
+mod load_cell_crosstalk;
+
+/// A user's own effect, not in the catalogue: measurements of the lab box whose vertical load
+/// cell picks up the shear force (coefficient 1, another packing, 1.5 % noise). With the
+/// built-in catalogue diagnose must say that no catalogued effect explains them well; with
+/// the effect registered through the same door it must find it, and calibrate must bring
+/// the error down.
+#[test]
+fn a_users_effect_is_found_once_registered() {
+    let t = tmp();
+    let w = load_cell_crosstalk::walk(
+        &root().join("scenarios/quick/shear_box/lab-box.toml"),
+        t.path(),
+        1.0,
+        0.015,
+    )
+    .unwrap();
+    let top = &w.builtin.ranking[0];
+    assert!(
+        top.explained < 0.3,
+        "{} claims {:.2}: {}",
+        top.effect,
+        top.explained,
+        w.builtin.verdict
+    );
+    assert!(
+        w.builtin
+            .verdict
+            .contains("no effect in the catalogue explains"),
+        "{}",
+        w.builtin.verdict
+    );
+    let names: Vec<&str> = w
+        .extended
+        .ranking
+        .iter()
+        .map(|r| r.effect.as_str())
+        .collect();
+    let at = names
+        .iter()
+        .position(|n| *n == load_cell_crosstalk::NAME)
+        .expect("the registered effect is probed");
+    let found = &w.extended.ranking[at];
+    let best = w.extended.ranking[0].explained;
+    assert!(
+        at <= 1 && found.explained >= 0.9 * best && found.explained > 0.1,
+        "{names:?}: {} explains {:.2}, the first {best:.2}",
+        found.effect,
+        found.explained
+    );
+    let c = &w.calibration;
+    assert!(
+        c.error_after < 0.75 * c.error_before,
+        "error {} -> {}",
+        c.error_before,
+        c.error_after
+    );
+}

@@ -11,6 +11,7 @@ use crate::scenario::shear::ShearScenario;
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Mutex;
 
 /// What every probe of one study shares.
 pub struct Study {
@@ -28,6 +29,9 @@ pub struct Study {
     pub work: PathBuf,
     /// Seed override.
     pub seed: Option<u64>,
+    /// Runs already made, by what they ran: a second diagnosis with a wider catalogue, or
+    /// a calibration after a diagnosis, only runs what is new.
+    done: Mutex<BTreeMap<String, Scored>>,
 }
 
 /// One scored run.
@@ -86,6 +90,7 @@ impl Study {
             specimen,
             work: work.to_path_buf(),
             seed,
+            done: Mutex::new(BTreeMap::new()),
         })
     }
 
@@ -101,6 +106,27 @@ impl Study {
 
     /// Run with `effect` (None: the scenario as it is) at `params`, in sub-folder `tag`.
     pub fn score(
+        &self,
+        effect: Option<&str>,
+        params: &BTreeMap<String, f64>,
+        tag: &str,
+    ) -> Result<Scored> {
+        self.once(format!("{effect:?} {params:?}"), || {
+            self.score_new(effect, params, tag)
+        })
+    }
+
+    /// A run from the record, or made now and recorded.
+    fn once(&self, key: String, run: impl FnOnce() -> Result<Scored>) -> Result<Scored> {
+        if let Some(s) = self.done.lock().unwrap().get(&key) {
+            return Ok(s.clone());
+        }
+        let s = run()?;
+        self.done.lock().unwrap().insert(key, s.clone());
+        Ok(s)
+    }
+
+    fn score_new(
         &self,
         effect: Option<&str>,
         params: &BTreeMap<String, f64>,
@@ -160,6 +186,12 @@ impl Study {
     /// The scenario as it is, prepared from another packing seed (its own preparation and
     /// consolidation), in sub-folder `tag`.
     pub fn score_packing(&self, seed: u64, tag: &str) -> Result<Scored> {
+        self.once(format!("packing {seed}"), || {
+            self.score_packing_new(seed, tag)
+        })
+    }
+
+    fn score_packing_new(&self, seed: u64, tag: &str) -> Result<Scored> {
         let out = self.work.join(tag);
         crate::output::prepare_dir(&out, true)?;
         let mut sc = self.scenario.clone();

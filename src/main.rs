@@ -217,6 +217,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // a closed pipe on stdout ends the process like any Unix filter's (Rust ignores SIGPIPE,
+    // and println! would panic on the write)
+    #[cfg(unix)]
+    // SAFETY: restoring a signal's default disposition before any thread starts
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     // The whole command runs inside the worker pool, so that each parallel section of a step
     // starts on a worker instead of being handed over from the main thread.

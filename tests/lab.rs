@@ -230,6 +230,7 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     let mu = ranking[0]["estimate"]["mu"].as_f64().unwrap();
     assert!(mu > 0.05 && mu < 0.4, "estimate {mu}");
     assert!(d["baseline_error"].as_f64().unwrap() > 0.0);
+    assert!(d["scatter"].as_f64().unwrap() > 0.0, "{json}");
     // effects that explain little say so
     assert!(ranking
         .iter()
@@ -311,132 +312,6 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
     assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
 }
 
-/// The bar for one hidden effect, on the small dense box: measurements from another
-/// packing with 1.5 % noise and a compliant top cap (2.5e7 N/m) the model lacks. diagnose ranks
-/// it first; calibrate, from diagnose's estimate, recovers the stiffness within 25 %, cuts the
-/// error at least 3 x and ends within 1.5 x of the floor (the true model on the model's own
-/// packing against the same data).
-#[test]
-fn hidden_compliant_cap_is_ranked_first_and_recovered() {
-    let t = tmp();
-    let sc = "scenarios/quick/shear_box/lab-box.toml";
-    let truth = 2.5e7;
-    let lab = t.path().join("lab.csv");
-    synth_hidden(
-        sc,
-        &lab,
-        &format!("effects.vertical_compliance.stiffness_n_m={truth}"),
-        0.015,
-    );
-    let d: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
-        "diagnose",
-        sc,
-        "--measured",
-        lab.to_str().unwrap(),
-        "--out",
-        t.path().join("diag").to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    let first = &d["ranking"][0];
-    assert_eq!(first["effect"], "vertical_compliance", "{d}");
-    let estimate = first["estimate"]["stiffness_n_m"].as_f64().unwrap();
-    let c: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
-        "calibrate",
-        sc,
-        "--measured",
-        lab.to_str().unwrap(),
-        "--with",
-        "vertical_compliance",
-        "--start",
-        &format!("{estimate}"),
-        "--iterations",
-        "6",
-        "--out",
-        t.path().join("cal").to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    let fitted = c["params"]["stiffness_n_m"].as_f64().unwrap();
-    assert!(
-        (fitted / truth - 1.0).abs() < 0.25,
-        "fitted {fitted:.3e} N/m for {truth:.3e}"
-    );
-    let (before, after) = (
-        c["error_before"].as_f64().unwrap(),
-        c["error_after"].as_f64().unwrap(),
-    );
-    assert!(before > 3.0 * after, "error {before} -> {after}");
-    let floor_run = t.path().join("floor");
-    sheardem_ok(&[
-        "run",
-        sc,
-        "--out",
-        floor_run.to_str().unwrap(),
-        "--quiet",
-        "--set",
-        &format!("effects.vertical_compliance.stiffness_n_m={truth}"),
-    ]);
-    let floor: serde_json::Value = serde_json::from_str(&sheardem_ok(&[
-        "compare",
-        "--measured",
-        lab.to_str().unwrap(),
-        "--simulated",
-        floor_run.to_str().unwrap(),
-        "--json",
-    ]))
-    .unwrap();
-    let floor = floor["error"].as_f64().unwrap();
-    assert!(after < 1.5 * floor, "error after {after} vs floor {floor}");
-}
-
-/// Measurements of the model itself (another packing, 1.5 % noise, no hidden effect): the
-/// model as it is matches them within the scatter between packings, so diagnose must not
-/// claim any effect.
-#[test]
-fn an_absent_effect_is_not_claimed() {
-    let t = tmp();
-    let sc = "scenarios/quick/shear_box/lab-box.toml";
-    let lab = t.path().join("lab.csv");
-    sheardem_ok(&[
-        "synth",
-        sc,
-        "--out",
-        lab.to_str().unwrap(),
-        "--noise",
-        "0.015",
-        "--quiet",
-    ]);
-    let json = sheardem_ok(&[
-        "diagnose",
-        sc,
-        "--measured",
-        lab.to_str().unwrap(),
-        "--out",
-        t.path().join("diag").to_str().unwrap(),
-        "--json",
-    ]);
-    let d: serde_json::Value = serde_json::from_str(&json).unwrap();
-    let scatter = d["scatter"].as_f64().unwrap();
-    assert!(scatter > 0.0, "{json}");
-    for r in d["ranking"].as_array().unwrap() {
-        let explained = r["explained"].as_f64().unwrap();
-        assert!(
-            explained < 0.2,
-            "{} claims {explained}: {json}",
-            r["effect"]
-        );
-    }
-    assert!(
-        d["verdict"].as_str().unwrap().contains("scatter")
-            || d["verdict"]
-                .as_str()
-                .unwrap()
-                .contains("no effect in the catalogue"),
-        "{json}"
-    );
-}
-
 #[path = "../examples/load_cell_crosstalk.rs"]
 #[allow(dead_code)]
 mod load_cell_crosstalk;
@@ -496,4 +371,159 @@ fn a_users_effect_is_found_once_registered() {
         c.error_before,
         c.error_after
     );
+}
+
+/// One hidden effect of the suite: catalogue name, parameter (empty for a switch) and the
+/// range its value is drawn from (inside the catalogue's).
+struct Hidden {
+    effect: &'static str,
+    param: &'static str,
+    range: (f64, f64),
+}
+
+/// The bar for several catalogued effects at once, on the small dense lab box: for
+/// each, measurements from another packing (seed + 1000) with 1.5 % noise and the effect
+/// hidden at a value drawn by a seeded generator; diagnose must rank it first, calibrate
+/// (from diagnose's estimate) must recover it within 25 %, cut the error at least 3 x and end
+/// within 1.5 x of the floor (the true model on the model's own packing against the same
+/// data). Measurements with nothing hidden must not be claimed by any effect. The probe runs
+/// do not depend on the data, so one study serves every data set.
+#[test]
+fn hidden_effects_are_ranked_first_and_recovered() {
+    use rand::{Rng, SeedableRng};
+    use rayon::prelude::*;
+    use sheardem::effects;
+    use sheardem::lab::{calibrate, diagnose, probe::Study, synth};
+    use sheardem::protocol::progress::Progress;
+    use sheardem::scenario::{self, Scenario};
+    let t = tmp();
+    let path = root().join("scenarios/quick/shear_box/lab-box.toml");
+    let dir = path.parent().unwrap().to_path_buf();
+    let load = |set: &[String]| match scenario::load(&path, set).unwrap() {
+        Scenario::Shear(s) => *s,
+        _ => unreachable!(),
+    };
+    let suite = [
+        Hidden {
+            effect: "rolling_resistance",
+            param: "mu_r",
+            range: (0.04, 0.08),
+        },
+        Hidden {
+            effect: "vertical_compliance",
+            param: "stiffness_n_m",
+            range: (1.5e7, 4e7),
+        },
+        Hidden {
+            effect: "cap_friction",
+            param: "mu",
+            range: (0.15, 0.3),
+        },
+        Hidden {
+            effect: "cap_glue",
+            param: "",
+            range: (1.0, 1.0),
+        },
+    ];
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(2026);
+    let drawn: Vec<(&Hidden, f64)> = suite
+        .iter()
+        .map(|h| (h, rng.gen_range(h.range.0..=h.range.1)))
+        .collect();
+    let set = |h: &Hidden, v: f64| {
+        if h.param.is_empty() {
+            format!("effects.{}.enabled=true", h.effect)
+        } else {
+            format!("effects.{}.{}={v}", h.effect, h.param)
+        }
+    };
+    // the data sets, the last with nothing hidden
+    let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| vec![set(h, *v)]).collect();
+    sets.push(Vec::new());
+    let seed = load(&[]).seed + 1000;
+    let data: Vec<_> = sets
+        .par_iter()
+        .enumerate()
+        .map(|(i, s)| {
+            let out = t.path().join(format!("lab-{i}.csv"));
+            let logger = synth::Logger {
+                seed,
+                noise: 0.015,
+                points: 200,
+            };
+            synth::synthesize(
+                load(s),
+                &dir,
+                &effects::builtin(),
+                logger,
+                &out,
+                Progress::silent(),
+            )
+            .unwrap();
+            sheardem::lab::measured::read(&out).unwrap()
+        })
+        .collect();
+    let base = Study::new(
+        load(&[]),
+        &dir,
+        data[0].clone(),
+        &t.path().join("study"),
+        None,
+        &mut Progress::silent(),
+    )
+    .unwrap();
+    let mut table = vec![
+        "effect | truth | rank | explained | estimate | fitted | error before -> after | floor"
+            .to_string(),
+    ];
+    let mut failed = Vec::new();
+    for (i, (h, truth)) in drawn.iter().enumerate() {
+        let s = base
+            .with_measured(data[i].clone(), &t.path().join(h.effect))
+            .unwrap();
+        let d = diagnose::diagnose(&s).unwrap();
+        let rank = 1 + d.ranking.iter().position(|r| r.effect == h.effect).unwrap();
+        let me = &d.ranking[rank - 1];
+        let estimate = me.estimate.get(h.param).copied();
+        let c = calibrate::calibrate(&s, h.effect, estimate, 6, |_| {}).unwrap();
+        let fitted = c.params.get(h.param).copied().unwrap_or(f64::NAN);
+        let params = if h.param.is_empty() {
+            Default::default()
+        } else {
+            std::collections::BTreeMap::from([(h.param.to_string(), *truth)])
+        };
+        let floor = s.score(Some(h.effect), &params, "floor").unwrap().error;
+        table.push(format!(
+            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | {fitted:.4e} | {:.4} -> {:.4} | {floor:.4}",
+            h.effect,
+            d.ranking[0].effect,
+            me.explained,
+            estimate.unwrap_or(f64::NAN),
+            c.error_before,
+            c.error_after
+        ));
+        let recovered = h.param.is_empty() || (fitted / truth - 1.0).abs() < 0.25;
+        if rank != 1
+            || !recovered
+            || c.error_before < 3.0 * c.error_after
+            || c.error_after > 1.5 * floor
+        {
+            failed.push(h.effect);
+        }
+    }
+    // nothing hidden: nothing claimed
+    let s = base
+        .with_measured(data.last().unwrap().clone(), &t.path().join("nothing"))
+        .unwrap();
+    let d = diagnose::diagnose(&s).unwrap();
+    table.push(format!(
+        "nothing hidden: error {:.4}, scatter {:.4}, largest share {:.2} ({}); {}",
+        d.baseline_error, d.scatter, d.ranking[0].explained, d.ranking[0].effect, d.verdict
+    ));
+    if d.ranking.iter().any(|r| r.explained >= 0.2) {
+        failed.push("nothing hidden");
+    }
+    let table = table.join("\n");
+    eprintln!("{table}");
+    assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
 }

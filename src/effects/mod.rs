@@ -109,6 +109,7 @@ pub struct EffectInfo {
 pub type Maker = fn(&BTreeMap<String, f64>) -> Result<Box<dyn Effect>>;
 
 /// The catalogue of effects: built-in and registered ones through the same door.
+#[derive(Clone)]
 pub struct Catalogue {
     entries: Vec<(EffectInfo, Maker)>,
 }

@@ -2,9 +2,9 @@
 //!
 //! One-parameter effects are fitted on a bounded interval (the catalogue's range, narrowed to
 //! four times the probe value, or around a start value such as diagnose's estimate) by
-//! refinement around the best point, two runs at a time in parallel: the thirds of the
-//! interval first, then the midpoints between the best point and its neighbours, halving the
-//! spacing every round. Switches are compared on against off. Every evaluation is a run and
+//! refinement around the best point, two runs at a time in parallel: the start value and the
+//! middle of its wider side (the thirds of the interval without a start) first, then the
+//! midpoints between the best point and its neighbours, halving the spacing every round. Switches are compared on against off. Every evaluation is a run and
 //! appears in the history with its error.
 use super::probe::Study;
 use anyhow::{bail, Result};
@@ -125,7 +125,12 @@ pub fn calibrate(
     let mut left = iterations.max(1);
     while left > 0 {
         let round: Vec<f64> = if tried.is_empty() {
-            vec![lo + (hi - lo) / 3.0, lo + 2.0 * (hi - lo) / 3.0]
+            match start.map(to).filter(|u| *u > lo && *u < hi) {
+                // the start itself (diagnose's estimate), and the middle of its wider side
+                Some(u) if u - lo > hi - u => vec![u, 0.5 * (lo + u)],
+                Some(u) => vec![u, 0.5 * (u + hi)],
+                None => vec![lo + (hi - lo) / 3.0, lo + 2.0 * (hi - lo) / 3.0],
+            }
         } else {
             let b = tried
                 .iter()

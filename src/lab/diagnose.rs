@@ -3,11 +3,13 @@
 //! The scenario runs as it is (the baseline); then every catalogue effect it lacks is probed:
 //! parametric effects at their probe value and at half of it, switches on. The share of the
 //! baseline error a probe removes is what the effect explains; for a parametric effect the
-//! three errors (0, p/2, p) give a parabola whose minimum is the parameter estimate, and the
-//! best candidates run once more there. Two more packings of the scenario as it is measure the
+//! errors at the scenario's own value and the probes give a parabola whose minimum is the
+//! parameter estimate, and the best candidates run once more there (a probe that falls on
+//! the scenario's own value is replaced by one at a quarter of it). Two more packings of the scenario as it is measure the
 //! scatter between packings, below which no error is explained. Runs go in parallel and share
 //! the consolidated specimen when the effect acts only during shear.
 use super::probe::{Scored, Study};
+use crate::effects::EffectInfo;
 use anyhow::Result;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -44,17 +46,59 @@ pub struct Diagnosis {
     pub verdict: String,
 }
 
-/// Minimum of the parabola through (0, e0), (h, e1), (2h, e2), inside [lo, hi]; falls back
-/// to the best of the three points when the parabola is not convex.
-pub fn parabola_minimum(h: f64, e: [f64; 3], lo: f64, hi: f64) -> f64 {
-    let curvature = e[0] - 2.0 * e[1] + e[2];
-    let best = (0..3).min_by(|a, b| e[*a].total_cmp(&e[*b])).unwrap() as f64 * h;
-    if curvature <= 0.0 {
-        return best.clamp(lo, hi);
+/// Minimum inside [lo, hi] of the parabola through the three points of lowest error among
+/// `pts` (x, error); the best point when there are fewer than three distinct x or the
+/// parabola is not convex. A vertex beyond the best point's neighbours (a V-shaped error, as
+/// a friction gives) is not trusted: the midpoint between the best point and its better
+/// neighbour is returned instead.
+pub fn parabola_through(pts: &[(f64, f64)], lo: f64, hi: f64) -> f64 {
+    let mut p: Vec<(f64, f64)> = pts.to_vec();
+    p.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut seen = Vec::new();
+    p.retain(|q| {
+        let new = !seen.contains(&q.0);
+        seen.push(q.0);
+        new
+    });
+    let best = p[0].0.clamp(lo, hi);
+    if p.len() < 3 {
+        return best;
     }
-    // x* = h (3 e0 - 4 e1 + e2) / (2 (e0 - 2 e1 + e2))
-    let x = h * (3.0 * e[0] - 4.0 * e[1] + e[2]) / (2.0 * curvature);
-    x.clamp(lo, hi)
+    let [(x1, y1), (x2, y2), (x3, y3)] = [p[0], p[1], p[2]];
+    // y = a x^2 + b x + c through the three points (divided differences)
+    let d12 = (y2 - y1) / (x2 - x1);
+    let d23 = (y3 - y2) / (x3 - x2);
+    let a = (d23 - d12) / (x3 - x1);
+    if !(a > 0.0) || !a.is_finite() {
+        return best;
+    }
+    let b = d12 - a * (x1 + x2);
+    let vertex = -b / (2.0 * a);
+    let left = p
+        .iter()
+        .filter(|q| q.0 < x1)
+        .max_by(|u, v| u.0.total_cmp(&v.0));
+    let right = p
+        .iter()
+        .filter(|q| q.0 > x1)
+        .min_by(|u, v| u.0.total_cmp(&v.0));
+    let (l, r) = (left.map_or(lo, |q| q.0), right.map_or(hi, |q| q.0));
+    if vertex > l && vertex < r {
+        return vertex.clamp(lo, hi);
+    }
+    let toward = match (left, right) {
+        (Some(a), Some(b)) => {
+            if a.1 <= b.1 {
+                a.0
+            } else {
+                b.0
+            }
+        }
+        (Some(a), None) => a.0,
+        (None, Some(b)) => b.0,
+        (None, None) => x1,
+    };
+    (0.5 * (x1 + toward)).clamp(lo, hi)
 }
 
 /// Parameters of one probe and its score.
@@ -159,27 +203,58 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     let e0 = base.error;
-    // the parabola through (0, e0), (p/2, e1), (p, e2) estimates each parameter
-    let mut parabola = BTreeMap::new();
+    // the scenario's own value of each parameter is where the baseline stands: the
+    // parameter's default, or a probe whose run is the baseline's own (a cap friction probed
+    // at the scenario's value); such an effect gets one more probe, at a quarter of it
+    let mut own = BTreeMap::new();
+    let mut extra = Vec::new();
     for info in &candidates {
         let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) else {
             continue;
         };
-        let at = |x: f64| {
-            runs.iter()
-                .find(|r| r.0[p.name] == x)
-                .map_or(e0, |r| r.1.error)
-        };
         let lo = p.default.unwrap_or(p.min).max(p.min);
-        let x = parabola_minimum(
-            0.5 * p.probe,
-            [e0, at(0.5 * p.probe), at(p.probe)],
-            lo,
-            p.max.min(4.0 * p.probe),
-        );
-        parabola.insert(info.name, (p.name, x));
+        match runs.iter().find(|r| r.1.error == e0) {
+            Some(r) => {
+                let x = r.0[p.name];
+                own.insert(info.name, x);
+                let m = BTreeMap::from([(p.name.to_string(), 0.25 * x)]);
+                extra.push(Job::Probe(
+                    info.name.into(),
+                    m,
+                    format!("{}-quarter", info.name),
+                ));
+            }
+            None => {
+                own.insert(info.name, lo);
+            }
+        }
     }
-    // the best few parametric candidates run once more at their estimate
+    // the parabola through the baseline and the probes estimates each parameter
+    let estimate_of = |info: &EffectInfo, runs: &[ProbeRun]| {
+        let p = &info.params[0];
+        let x0 = own[info.name];
+        let mut pts: Vec<(f64, f64)> = vec![(x0, e0)];
+        pts.extend(
+            runs.iter()
+                .map(|r| (r.0[p.name], r.1.error))
+                .filter(|r| r.0 != x0),
+        );
+        let lo = p.default.unwrap_or(p.min).max(p.min);
+        parabola_through(&pts, lo, p.max.min(4.0 * p.probe))
+    };
+    let mut parabola = BTreeMap::new();
+    for info in &candidates {
+        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
+            if !extra
+                .iter()
+                .any(|j| matches!(j, Job::Probe(e, ..) if e == info.name))
+            {
+                parabola.insert(info.name, (p.name, estimate_of(info, runs)));
+            }
+        }
+    }
+    // the best few parametric candidates run once more at their estimate, beside the extra
+    // probes
     let best_error =
         |runs: &[ProbeRun]| runs.iter().map(|r| r.1.error).fold(f64::INFINITY, f64::min);
     let mut order: Vec<&str> = parabola
@@ -192,7 +267,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         .map(|(name, _)| *name)
         .collect();
     order.sort_by(|a, b| best_error(&by_effect[*a]).total_cmp(&best_error(&by_effect[*b])));
-    let refine: Vec<Job> = order
+    let mut second: Vec<Job> = order
         .iter()
         .take(REFINED)
         .map(|name| {
@@ -202,7 +277,31 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             Job::Probe(name.to_string(), m, format!("{name}-estimate"))
         })
         .collect();
-    for (job, r) in refine.iter().zip(run_jobs(study, &refine)) {
+    second.extend(extra);
+    for (job, r) in second.iter().zip(run_jobs(study, &second)) {
+        if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
+            by_effect.get_mut(effect).unwrap().push((params.clone(), s));
+        }
+    }
+    // the effects probed once more run at their estimate too
+    let mut third = Vec::new();
+    for info in &candidates {
+        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
+            if !parabola.contains_key(info.name) {
+                let x = estimate_of(info, runs);
+                parabola.insert(info.name, (p.name, x));
+                if runs.iter().all(|r| r.0[p.name] != x) && x != own[info.name] {
+                    let m = BTreeMap::from([(p.name.to_string(), x)]);
+                    third.push(Job::Probe(
+                        info.name.into(),
+                        m,
+                        format!("{}-estimate", info.name),
+                    ));
+                }
+            }
+        }
+    }
+    for (job, r) in third.iter().zip(run_jobs(study, &third)) {
         if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
             by_effect.get_mut(effect).unwrap().push((params.clone(), s));
         }
@@ -320,4 +419,35 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         unexplained,
         verdict,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parabola_through;
+
+    #[test]
+    fn parabola_finds_the_vertex_from_any_three_points() {
+        let f = |x: f64| 2.0 * (x - 0.3) * (x - 0.3) + 0.1;
+        let pts = [(0.5, f(0.5)), (0.25, f(0.25)), (0.125, f(0.125))];
+        assert!((parabola_through(&pts, 0.0, 2.0) - 0.3).abs() < 1e-12);
+        // clamped to the bracket
+        assert!((parabola_through(&pts, 0.0, 0.2) - 0.2).abs() < 1e-12);
+        // not convex: the best point
+        let g = |x: f64| -(x - 0.3) * (x - 0.3);
+        let pts = [(0.0, g(0.0)), (0.25, g(0.25)), (1.0, g(1.0))];
+        assert_eq!(parabola_through(&pts, 0.0, 2.0), 1.0);
+        // a V: the vertex of the three points lies beyond the best point's neighbours
+        // (a cap friction's errors at 0.5, 0.25 and 0.125 for a true 0.2)
+        let pts = [(0.5, 1.286), (0.25, 0.56), (0.125, 0.346)];
+        assert!((parabola_through(&pts, 0.0, 2.0) - 0.1875).abs() < 1e-12);
+        // inside the neighbours the vertex stands
+        let v = |x: f64| (x - 0.2).abs();
+        let pts = [(0.5, v(0.5)), (0.25, v(0.25)), (0.125, v(0.125))];
+        assert!((parabola_through(&pts, 0.0, 2.0) - 0.21875).abs() < 1e-12);
+        // two distinct x only: the best point
+        assert_eq!(
+            parabola_through(&[(0.1, 1.0), (0.1, 0.5), (0.2, 0.7)], 0.0, 1.0),
+            0.1
+        );
+    }
 }

@@ -11,7 +11,7 @@ use crate::scenario::shear::ShearScenario;
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 /// What every probe of one study shares.
 pub struct Study {
@@ -24,14 +24,15 @@ pub struct Study {
     /// The catalogue.
     pub catalogue: Catalogue,
     /// The consolidated specimen of the scenario as it is.
-    pub specimen: ConsolidatedSpecimen,
+    pub specimen: Arc<ConsolidatedSpecimen>,
     /// Where probe runs write their files.
     pub work: PathBuf,
     /// Seed override.
     pub seed: Option<u64>,
-    /// Runs already made, by what they ran: a second diagnosis with a wider catalogue, or
-    /// a calibration after a diagnosis, only runs what is new.
-    done: Mutex<BTreeMap<String, Scored>>,
+    /// Channels of the runs already made, by what they ran: a second diagnosis with a wider
+    /// catalogue, a calibration after a diagnosis, or the same study against other
+    /// measurements ([`Study::with_measured`]) only runs what is new.
+    done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
 }
 
 /// One scored run.
@@ -87,10 +88,27 @@ impl Study {
             scenario_dir: scenario_dir.to_path_buf(),
             measured,
             catalogue,
-            specimen,
+            specimen: Arc::new(specimen),
             work: work.to_path_buf(),
             seed,
-            done: Mutex::new(BTreeMap::new()),
+            done: Arc::new(Mutex::new(BTreeMap::new())),
+        })
+    }
+
+    /// The same model against other measurements, its new runs under `work`: the runs
+    /// already made (they do not depend on the data) are scored again, not run again.
+    pub fn with_measured(&self, measured: Measured, work: &Path) -> Result<Self> {
+        std::fs::create_dir_all(work)
+            .with_context(|| format!("cannot create {}", work.display()))?;
+        Ok(Self {
+            scenario: self.scenario.clone(),
+            scenario_dir: self.scenario_dir.clone(),
+            measured,
+            catalogue: self.catalogue.clone(),
+            specimen: Arc::clone(&self.specimen),
+            work: work.to_path_buf(),
+            seed: self.seed,
+            done: Arc::clone(&self.done),
         })
     }
 
@@ -116,14 +134,19 @@ impl Study {
         })
     }
 
-    /// A run from the record, or made now and recorded.
-    fn once(&self, key: String, run: impl FnOnce() -> Result<Scored>) -> Result<Scored> {
-        if let Some(s) = self.done.lock().unwrap().get(&key) {
-            return Ok(s.clone());
-        }
-        let s = run()?;
-        self.done.lock().unwrap().insert(key, s.clone());
-        Ok(s)
+    /// A run's channels from the record, or run now and recorded; scored against the
+    /// measurements.
+    fn once(&self, key: String, run: impl FnOnce() -> Result<PathBuf>) -> Result<Scored> {
+        let known = self.done.lock().unwrap().get(&key).cloned();
+        let samples = match known {
+            Some(s) => s,
+            None => {
+                let s = super::synth::read_run(&run()?)?;
+                self.done.lock().unwrap().insert(key, s.clone());
+                s
+            }
+        };
+        Ok(self.scored(samples))
     }
 
     fn score_new(
@@ -131,14 +154,14 @@ impl Study {
         effect: Option<&str>,
         params: &BTreeMap<String, f64>,
         tag: &str,
-    ) -> Result<Scored> {
+    ) -> Result<PathBuf> {
         let out = self.work.join(tag);
         crate::output::prepare_dir(&out, true)?;
         let mut progress = Progress::silent();
         let sim_dir = match effect {
             None => {
                 shear_test::shear(
-                    &self.specimen,
+                    &*self.specimen,
                     self.own_effects(&self.scenario)?,
                     &out,
                     &mut progress,
@@ -163,7 +186,7 @@ impl Study {
                     for e in &list {
                         e.configure(&mut sc)?;
                     }
-                    shear_test::shear(&self.specimen, list, &out, &mut progress)?;
+                    shear_test::shear(&*self.specimen, list, &out, &mut progress)?;
                 } else {
                     let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
                     let run = shear_test::ShearRun {
@@ -180,7 +203,7 @@ impl Study {
                 out.clone()
             }
         };
-        self.scored(&sim_dir)
+        Ok(sim_dir)
     }
 
     /// The scenario as it is, prepared from another packing seed (its own preparation and
@@ -191,7 +214,7 @@ impl Study {
         })
     }
 
-    fn score_packing_new(&self, seed: u64, tag: &str) -> Result<Scored> {
+    fn score_packing_new(&self, seed: u64, tag: &str) -> Result<PathBuf> {
         let out = self.work.join(tag);
         crate::output::prepare_dir(&out, true)?;
         let mut sc = self.scenario.clone();
@@ -206,7 +229,7 @@ impl Study {
             resume: false,
         };
         shear_test::run(run, list)?;
-        self.scored(&out)
+        Ok(out)
     }
 
     /// The packing seed the model runs with.
@@ -214,18 +237,17 @@ impl Study {
         self.seed.unwrap_or(self.scenario.seed)
     }
 
-    fn scored(&self, sim_dir: &Path) -> Result<Scored> {
-        let samples = super::synth::read_run(sim_dir)?;
+    fn scored(&self, samples: Vec<Sample>) -> Scored {
         let sim = Measured {
             samples,
             meta: self.measured.meta.clone(),
         };
         let comparison = compare(&self.measured, &sim);
-        Ok(Scored {
+        Scored {
             error: comparison.error,
             comparison,
             samples: sim.samples,
-        })
+        }
     }
 
     /// The error one packing of the model scores against another, as if it were the

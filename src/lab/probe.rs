@@ -161,7 +161,7 @@ impl Study {
         let sim_dir = match effect {
             None => {
                 shear_test::shear(
-                    &*self.specimen,
+                    &self.specimen,
                     self.own_effects(&self.scenario)?,
                     &out,
                     &mut progress,
@@ -186,7 +186,7 @@ impl Study {
                     for e in &list {
                         e.configure(&mut sc)?;
                     }
-                    shear_test::shear(&*self.specimen, list, &out, &mut progress)?;
+                    shear_test::shear(&self.specimen, list, &out, &mut progress)?;
                 } else {
                     let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
                     let run = shear_test::ShearRun {

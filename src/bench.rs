@@ -47,17 +47,15 @@ pub struct BenchReport {
     pub bytes_per_pair: usize,
 }
 
-/// Bytes of engine state per particle and per sphere-sphere list slot (see [`BenchReport`]).
-pub fn state_bytes() -> (usize, usize) {
-    use crate::engine::neighbours::SlotForce;
-    use std::mem::size_of;
-    // pos, vel, omega, force, torque; radius, mass, inertia, mu_r; material; glue; spin lock
-    let particle = 5 * size_of::<Vec3>() + 4 * size_of::<f64>() + size_of::<u16>() + 2;
-    // list positions and radii at the last build; i, j and wall starts
-    let lists = size_of::<Vec3>() + size_of::<f64>() + 3 * size_of::<u32>();
-    // pi, pj, j_slots; history; output
-    let pair = 3 * size_of::<u32>() + size_of::<contact::History>() + size_of::<SlotForce>();
-    (particle + lists, pair)
+/// Bytes of engine state per particle and per sphere-sphere list slot (see [`BenchReport`]),
+/// from the lengths of the live arrays.
+pub fn state_bytes(world: &World, nb: &crate::engine::Neighbours) -> (usize, usize) {
+    let n = world.particles.len().max(1);
+    let lists = nb.bytes();
+    (
+        (world.particles.bytes() + lists.per_particle) / n,
+        lists.pairs / nb.pi.len().max(1),
+    )
 }
 
 /// Read an `x y z radius ...` file (one header line; extra columns ignored).
@@ -175,6 +173,7 @@ pub fn ringpack(path: &Path, steps: u64, kind: BroadPhaseKind, skin: f64) -> Res
     let contacts = engine.contact_count();
     let n = world.particles.len();
     let ts = engine.times;
+    let bytes = state_bytes(&world, &engine.neighbours);
     Ok(BenchReport {
         particles: n,
         steps,
@@ -192,7 +191,7 @@ pub fn ringpack(path: &Path, steps: u64, kind: BroadPhaseKind, skin: f64) -> Res
             ts.contacts.as_secs_f64(),
             ts.gather.as_secs_f64(),
         ],
-        bytes_per_particle: state_bytes().0,
-        bytes_per_pair: state_bytes().1,
+        bytes_per_particle: bytes.0,
+        bytes_per_pair: bytes.1,
     })
 }

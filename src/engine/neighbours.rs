@@ -89,7 +89,51 @@ pub struct Neighbours {
     pub builds: u64,
 }
 
+/// Bytes the lists hold, by what they grow with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ListBytes {
+    /// Per-particle arrays (positions and radii at the last build, slot starts).
+    pub per_particle: usize,
+    /// Sphere-sphere slots (both particles, the j order, history, output).
+    pub pairs: usize,
+    /// Sphere-wall slots.
+    pub walls: usize,
+}
+
 impl Neighbours {
+    /// Bytes the lists hold (lengths times element sizes). The destructuring names every
+    /// field, so a field added to the struct must be counted here.
+    pub fn bytes(&self) -> ListBytes {
+        fn b<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        let Neighbours {
+            skin: _,
+            pi,
+            pj,
+            pair_history,
+            pair_force,
+            i_start,
+            j_slots,
+            j_start,
+            wp,
+            ww,
+            wall_history,
+            wall_force,
+            w_start,
+            wall_seam,
+            ref_pos,
+            ref_radius,
+            ref_walls,
+            builds: _,
+        } = self;
+        ListBytes {
+            per_particle: b(ref_pos) + b(ref_radius) + b(i_start) + b(j_start) + b(w_start),
+            pairs: b(pi) + b(pj) + b(j_slots) + b(pair_history) + b(pair_force),
+            walls: b(wp) + b(ww) + b(wall_history) + b(wall_force) + b(wall_seam) + b(ref_walls),
+        }
+    }
+
     /// Empty lists with the given skin.
     pub fn new(skin: f64) -> Self {
         Self {

@@ -32,6 +32,40 @@ pub struct Particles {
 }
 
 impl Particles {
+    /// Bytes the particle arrays hold (their lengths times their element sizes). The
+    /// destructuring names every field, so a field added to the struct must be counted here.
+    pub fn bytes(&self) -> usize {
+        fn b<T>(v: &[T]) -> usize {
+            std::mem::size_of_val(v)
+        }
+        let Particles {
+            pos,
+            vel,
+            omega,
+            force,
+            torque,
+            radius,
+            mass,
+            inertia,
+            material,
+            mu_r,
+            glue,
+            spin_lock,
+        } = self;
+        b(pos)
+            + b(vel)
+            + b(omega)
+            + b(force)
+            + b(torque)
+            + b(radius)
+            + b(mass)
+            + b(inertia)
+            + b(material)
+            + b(mu_r)
+            + b(glue)
+            + b(spin_lock)
+    }
+
     /// Number of particles.
     pub fn len(&self) -> usize {
         self.pos.len()

@@ -130,6 +130,15 @@ fn run_jobs(study: &Study, jobs: &[Job]) -> Vec<Result<Scored>> {
         .collect()
 }
 
+/// Run more probes of effects already probed, adding them to their runs.
+fn probe_more(study: &Study, jobs: &[Job], by_effect: &mut BTreeMap<String, Vec<ProbeRun>>) {
+    for (job, r) in jobs.iter().zip(run_jobs(study, jobs)) {
+        if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
+            by_effect.get_mut(effect).unwrap().push((params.clone(), s));
+        }
+    }
+}
+
 /// Run the diagnosis.
 ///
 /// Besides the baseline and the probes, the scenario as it is runs on two more packings: the
@@ -278,11 +287,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         })
         .collect();
     second.extend(extra);
-    for (job, r) in second.iter().zip(run_jobs(study, &second)) {
-        if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
-            by_effect.get_mut(effect).unwrap().push((params.clone(), s));
-        }
-    }
+    probe_more(study, &second, &mut by_effect);
     // the effects probed once more run at their estimate too
     let mut third = Vec::new();
     for info in &candidates {
@@ -301,11 +306,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             }
         }
     }
-    for (job, r) in third.iter().zip(run_jobs(study, &third)) {
-        if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
-            by_effect.get_mut(effect).unwrap().push((params.clone(), s));
-        }
-    }
+    probe_more(study, &third, &mut by_effect);
     let mut ranking = Vec::new();
     for info in &candidates {
         if let Some(why) = not_applicable.get(info.name) {

@@ -222,8 +222,10 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             continue;
         };
         let lo = p.default.unwrap_or(p.min).max(p.min);
-        match runs.iter().find(|r| r.1.error == e0) {
-            Some(r) => {
+        // every probe equal to the baseline: the effect does nothing here, probe no more
+        let same: Vec<_> = runs.iter().filter(|r| r.1.error == e0).collect();
+        match same.first() {
+            Some(r) if same.len() < runs.len() => {
                 let x = r.0[p.name];
                 own.insert(info.name, x);
                 let m = BTreeMap::from([(p.name.to_string(), 0.25 * x)]);
@@ -233,7 +235,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
                     format!("{}-quarter", info.name),
                 ));
             }
-            None => {
+            _ => {
                 own.insert(info.name, lo);
             }
         }

@@ -106,6 +106,13 @@ fn a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
         f(last, "gamma_actual_pct") / f(last, "gamma_pct")
     };
     assert!(ratio(a5) > 0.75, "A-5 strain ratio {}", ratio(a5));
+    // the caps hold their glued spheres: what that takes belongs to the caps' shear forces, so
+    // top and bottom agree once shear is under way and the held spheres are not out of balance
+    // (counted as loose spheres they read 1.06 and 0.25)
+    let tb = a5.summary["top_bottom_difference"].as_f64().unwrap();
+    let ub = a5.summary["unbalanced_ratio_mean"].as_f64().unwrap();
+    assert!(tb < 0.2, "A-5 top/bottom difference {tb}");
+    assert!(ub < 3e-3, "A-5 unbalanced ratio {ub}");
     assert!(
         ratio(a1) < 0.6 * ratio(a5),
         "A-1 strain ratio {} vs A-5 {}",

@@ -291,18 +291,23 @@ impl Effect for CapGlue {
             ctx.world.glue_velocity = vec![Vec3::zeros(); 2];
         }
     }
-    /// The drive moves the glued spheres with the bottom cap: the force it needs for them
-    /// (minus the contact forces they feel along x) is part of the measured shear force.
+    /// Each cap holds its glued spheres: the force that takes (minus the contact forces they
+    /// feel along x) is part of that cap's shear force, at the bottom (tau) and at the top.
     fn measure(&self, c: &mut Channels, world: &World, device: &Device) {
         if !self.glue {
             return;
         }
         let p = &world.particles;
-        let fx: f64 = (0..p.len())
-            .filter(|&i| p.glue[i] == 1)
-            .map(|i| p.force[i].x)
-            .sum();
-        c.tau_kpa -= fx / device.area_m2 / 1e3;
+        let held = |group: u8| -> f64 {
+            (0..p.len())
+                .filter(|&i| p.glue[i] == group)
+                .map(|i| p.force[i].x)
+                .sum::<f64>()
+                / device.area_m2
+                / 1e3
+        };
+        c.tau_kpa -= held(1);
+        c.tau_top_kpa += held(2);
     }
     fn each_step(&mut self, ctx: &mut RunCtx) {
         if self.glue && ctx.stage == Stage::Shear {

@@ -28,7 +28,7 @@ pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt:
         .par_iter_mut()
         .zip(nb.pair_force.par_iter_mut())
         .enumerate()
-        .with_min_len(super::grain(nb.pi.len(), MIN_LEN))
+        .with_min_len(super::grain(p.len(), nb.pi.len(), MIN_LEN))
         .for_each(|(s, (h, out))| {
             let (i, j) = (pi[s] as usize, pj[s] as usize);
             pair_force(p, inter, i, j, dt, h, out);
@@ -115,7 +115,7 @@ pub fn wall_forces(
         .par_iter_mut()
         .zip(nb.wall_force.par_iter_mut())
         .enumerate()
-        .with_min_len(super::grain(4 * nb.wp.len(), MIN_LEN / 4))
+        .with_min_len(super::grain(p.len(), 4 * nb.wp.len(), MIN_LEN / 4))
         .for_each(|(s, (h, out))| {
             let (i, w) = (wp[s] as usize, ww[s]);
             let wall = &walls.walls[w as usize];
@@ -174,6 +174,7 @@ pub fn wall_forces(
 
 /// Sum slot outputs into particle forces and moments, add gravity and local damping.
 pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: f64) {
+    let n = p.len();
     let Particles {
         force,
         torque,
@@ -186,7 +187,7 @@ pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: 
         .par_iter_mut()
         .zip(torque.par_iter_mut())
         .enumerate()
-        .with_min_len(super::grain(nb.i_start.len(), MIN_LEN))
+        .with_min_len(super::grain(n, nb.i_start.len(), MIN_LEN))
         .for_each(|(i, (f, t))| {
             let mut fs = Vec3::zeros();
             let mut ts = Vec3::zeros();

@@ -38,7 +38,7 @@ fn kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3], drift: bool) {
         .zip(omega.par_iter_mut())
         .zip(pos.par_iter_mut())
         .enumerate()
-        .with_min_len(super::grain(n, 1024))
+        .with_min_len(super::grain(n, n, 1024))
         .for_each(|(i, ((v, w), x))| {
             *v += force[i] * (h / mass[i]);
             *w += torque[i] * (h / inertia[i]);

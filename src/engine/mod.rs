@@ -30,12 +30,14 @@ pub use particles::Particles;
 pub use step::{Engine, Guard, StepError, StepHook, World};
 pub use walls::{Wall, WallId, WallSet};
 
-/// Smallest piece of a per-step loop worth handing to another thread. A loop over fewer items
-/// than [`SERIAL_BELOW`] runs on the calling thread alone: waking workers costs more than it
-/// saves. The result is the same either way (every sum has a fixed order).
+/// Smallest piece of a per-step loop worth handing to another thread, for a loop of `len`
+/// items in a specimen of `particles`. A specimen of fewer than [`SERIAL_PARTICLES`] steps on
+/// the calling thread alone, and so does any loop shorter than [`SERIAL_BELOW`]: waking
+/// workers costs more than it saves. The result is the same either way (every sum has a fixed
+/// order).
 #[inline]
-pub(crate) fn grain(len: usize, piece: usize) -> usize {
-    if len < SERIAL_BELOW {
+pub(crate) fn grain(particles: usize, len: usize, piece: usize) -> usize {
+    if particles < SERIAL_PARTICLES || len < SERIAL_BELOW {
         len.max(1)
     } else {
         piece
@@ -43,4 +45,10 @@ pub(crate) fn grain(len: usize, piece: usize) -> usize {
 }
 
 /// Loops shorter than this run serially (see [`grain`]).
-pub const SERIAL_BELOW: usize = 6000;
+pub const SERIAL_BELOW: usize = 1500;
+
+/// Specimens smaller than this step serially (see [`grain`]). Measured on 2 cores: the
+/// 1,000-sphere quick twins shear 10-15 % slower when loops over more than 600 or 1,500 items
+/// are shared; the 2,250-sphere bidisperse twin 15 % faster when every loop over 1,500 items or
+/// more is (against 6,000).
+pub const SERIAL_PARTICLES: usize = 2000;

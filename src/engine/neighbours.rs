@@ -157,7 +157,7 @@ impl Neighbours {
         let dmax2 = pos
             .par_iter()
             .zip(&self.ref_pos)
-            .with_min_len(super::grain(pos.len(), 4096))
+            .with_min_len(super::grain(pos.len(), pos.len(), 4096))
             .map(|(a, b)| (a - b).norm_squared())
             .reduce(|| 0.0, f64::max);
         let dmax = dmax2.sqrt();

@@ -16,7 +16,14 @@ pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
     if p.is_empty() {
         return 0.0;
     }
-    let unbalanced: f64 = p.force.iter().map(|f| f.norm()).sum::<f64>() / p.len() as f64;
+    // a glued sphere's x and y are held by its cap: only its z force is out of balance
+    let unbalanced: f64 = p
+        .force
+        .iter()
+        .zip(&p.glue)
+        .map(|(f, &g)| if g > 0 { f.z.abs() } else { f.norm() })
+        .sum::<f64>()
+        / p.len() as f64;
     let (mut sum, mut n) = (0.0, 0usize);
     for o in nb.pair_force.iter().chain(nb.wall_force.iter()) {
         if o.overlap > 0.0 {

@@ -735,7 +735,16 @@ fn next_friction(tried: &[(f64, f64)], target: f64) -> f64 {
         .filter(|t| t.1 > target)
         .min_by(|a, b| a.1.total_cmp(&b.1));
     if let (Some(&(m0, e0)), Some(&(m1, e1))) = (below, above) {
-        return m0 + (target - e0) * (m1 - m0) / (e1 - e0);
+        let m = m0 + (target - e0) * (m1 - m0) / (e1 - e0);
+        // a value already tried gives the same packing again: halve the bracket instead
+        return match tried
+            .iter()
+            .find(|t| (t.0 - m).abs() <= 1e-3 * m.abs().max(1e-3))
+        {
+            Some(&(seen, e)) if e < target => 0.5 * (seen + m1),
+            Some(&(seen, _)) => 0.5 * (seen + m0),
+            None => m,
+        };
     }
     let (m1, e1) = tried[tried.len() - 1];
     if tried.len() >= 2 {
@@ -1694,5 +1703,25 @@ impl ConsolidatedSpecimen {
             },
             ck.shear,
         ))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_friction;
+
+    #[test]
+    fn void_ratio_targeting_never_repeats_a_preparation() {
+        // B-4's quick twin: the interpolation between the closest tries on each side of 0.73
+        // proposed 0.0098 twice; the second time it must halve the bracket instead
+        let mut tried = vec![(0.1, 0.7542), (0.05, 0.7444), (0.0, 0.7265)];
+        let m = next_friction(&tried, 0.73);
+        assert!((m - 0.0098).abs() < 2e-4, "{m}");
+        tried.push((m, 0.7234));
+        let again = next_friction(&tried, 0.73);
+        assert!((again - 0.5 * (m + 0.05)).abs() < 1e-12, "{again}");
+        // a fresh bracket still interpolates
+        let m = next_friction(&[(0.0, 0.70), (0.1, 0.74)], 0.72);
+        assert!((m - 0.05).abs() < 1e-12, "{m}");
     }
 }

@@ -379,3 +379,21 @@ fn quick_gravel_run_writes_every_output_and_measurement_spheres() {
     assert_eq!(uni.len(), r.shear.len());
     assert!(f(&uni[0], "szz_kpa") > 0.0);
 }
+
+#[test]
+fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
+    // with rough box walls the lab box's packing of seed 1001 settles so slowly that the cap
+    // only carries the first increment's 100 kPa near the end of its 100,000 steps; counted
+    // from the start, the run stopped at 66.7 kPa
+    let r = quick(
+        "shear_box/lab-box",
+        &["--seed", "1001", "--set", "effects.ring_friction.mu=0.1"],
+    );
+    let sv0 = r.summary["sigma_v0_kpa"].as_f64().unwrap();
+    assert!((sv0 - 200.0).abs() < 10.0, "sigma'_v0 {sv0} kPa");
+    let warnings = r.summary["warnings"].to_string();
+    assert!(
+        warnings.contains("increment 1 ended at") && !warnings.contains("after 100000 steps"),
+        "{warnings}"
+    );
+}

@@ -319,6 +319,11 @@ fn prepare_and_consolidate(
         let mut window = 0.0;
         let mut done = false;
         let mut n = 0;
+        // the step at which the cap first carried a tenth of the target over a hold window: an
+        // increment still far from its target at the end of its budget gets the budget again
+        // from there (the cap may have spent most of it following a packing still settling)
+        let mut reached: Option<u64> = None;
+        let mut limit = c.max_steps_per_increment;
         loop {
             engine
                 .step(&mut world, &mut device.bodies)
@@ -329,6 +334,9 @@ fn prepare_and_consolidate(
             if n % c.hold_steps.max(1) == 0 {
                 let mean = window / c.hold_steps.max(1) as f64;
                 done = ((mean - target) / target).abs() < c.tolerance;
+                if reached.is_none() && mean >= 0.1 * target {
+                    reached = Some(n);
+                }
                 window = 0.0;
             }
             if n % every == 0 || done {
@@ -358,25 +366,28 @@ fn prepare_and_consolidate(
             if done {
                 break;
             }
-            if n >= c.max_steps_per_increment {
+            if n >= limit {
                 let err = ((fz - target) / target).abs();
-                if err < 10.0 * c.tolerance {
-                    // close enough to go on; the summary says so
-                    notes.push(format!(
-                        "consolidation increment {k} ended at {:.1} kPa for {:.1} kPa after {} steps",
-                        fz / area / 1e3,
+                if err >= 10.0 * c.tolerance {
+                    if let Some(r) = reached.filter(|r| r + c.max_steps_per_increment > n) {
+                        limit = r + c.max_steps_per_increment;
+                        continue;
+                    }
+                    bail!(
+                        "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); \
+                         raise consolidation.max_steps_per_increment or consolidation.servo_gain",
                         target / area / 1e3,
-                        c.max_steps_per_increment
-                    ));
-                    break;
+                        n,
+                        fz / area / 1e3
+                    );
                 }
-                bail!(
-                    "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); raise \
-                     consolidation.max_steps_per_increment or consolidation.servo_gain",
+                // close enough to go on; the summary says so
+                notes.push(format!(
+                    "consolidation increment {k} ended at {:.1} kPa for {:.1} kPa after {n} steps",
+                    fz / area / 1e3,
                     target / area / 1e3,
-                    c.max_steps_per_increment,
-                    fz / area / 1e3
-                );
+                ));
+                break;
             }
         }
     }

@@ -424,6 +424,14 @@ fn hidden_effects_are_ranked_first_and_recovered() {
             param: "",
             range: (1.0, 1.0),
         },
+        // a drive friction of 20 N (the catalogue's probe) is lost in this box's packing
+        // scatter; from about 600 N (80 kPa on its 85 mm square, half its peak tau) it stands
+        // out, and diagnose has to reach beyond the probe to find it
+        Hidden {
+            effect: "device_friction",
+            param: "force_n",
+            range: (600.0, 1200.0),
+        },
     ];
     let mut rng = rand_pcg::Pcg64::seed_from_u64(2026);
     let drawn: Vec<(&Hidden, f64)> = suite

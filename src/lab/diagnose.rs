@@ -1,13 +1,14 @@
 //! Which physical effect the model most likely lacks.
 //!
 //! The scenario runs as it is (the baseline); then every catalogue effect it lacks is probed:
-//! parametric effects at their probe value and at half of it, switches on. The share of the
-//! baseline error a probe removes is what the effect explains; for a parametric effect the
-//! errors at the scenario's own value and the probes give a parabola whose minimum is the
-//! parameter estimate, and the best candidates run once more there (a probe that falls on
-//! the scenario's own value is replaced by one at a quarter of it). Two more packings of the scenario as it is measure the
-//! scatter between packings, below which no error is explained. Runs go in parallel and share
-//! the consolidated specimen when the effect acts only during shear.
+//! parametric effects at their probe value and at half of it (and further out while the error
+//! still falls at the largest), switches on. The share of the baseline error a probe removes
+//! is what the effect explains; for a parametric effect the errors at the scenario's own value
+//! and the probes give a parabola whose minimum is the parameter estimate, and the best
+//! candidates run once more there (a probe that falls on the scenario's own value is replaced
+//! by one at a quarter of it). Two more packings of the scenario as it is measure the scatter
+//! between packings, below which no error is explained. Runs go in parallel and share the
+//! consolidated specimen when the effect acts only during shear.
 use super::probe::{Scored, Study};
 use crate::effects::EffectInfo;
 use anyhow::Result;
@@ -139,6 +140,47 @@ fn probe_more(study: &Study, jobs: &[Job], by_effect: &mut BTreeMap<String, Vec<
     }
 }
 
+/// Rounds of [`reach_out`] at most, each four times further than the last.
+const REACH_ROUNDS: usize = 3;
+
+/// A parameter whose error still falls at its largest probe (the best of its runs, 2 % or
+/// more below the baseline) is probed further out, four times as far each round and within
+/// its range, until it stops falling: a catalogue's probe value is a guess at a typical
+/// device (a drive friction of 20 N), and a specimen or a laboratory can lie far beyond it.
+fn reach_out(
+    study: &Study,
+    candidates: &[EffectInfo],
+    e0: f64,
+    by_effect: &mut BTreeMap<String, Vec<ProbeRun>>,
+) {
+    for round in 1..=REACH_ROUNDS {
+        let mut jobs = Vec::new();
+        for info in candidates {
+            let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) else {
+                continue;
+            };
+            let far = runs
+                .iter()
+                .max_by(|a, b| a.0[p.name].total_cmp(&b.0[p.name]))
+                .expect("an effect in by_effect has runs");
+            let x = far.0[p.name];
+            let falling = runs.iter().all(|r| r.1.error >= far.1.error) && far.1.error < 0.98 * e0;
+            if falling && x > 0.0 && x < p.max {
+                let m = BTreeMap::from([(p.name.to_string(), (4.0 * x).min(p.max))]);
+                jobs.push(Job::Probe(
+                    info.name.into(),
+                    m,
+                    format!("{}-far{round}", info.name),
+                ));
+            }
+        }
+        if jobs.is_empty() {
+            return;
+        }
+        probe_more(study, &jobs, by_effect);
+    }
+}
+
 /// Run the diagnosis.
 ///
 /// Besides the baseline and the probes, the scenario as it is runs on two more packings: the
@@ -212,6 +254,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     let e0 = base.error;
+    reach_out(study, &candidates, e0, &mut by_effect);
     // the scenario's own value of each parameter is where the baseline stands: the
     // parameter's default, or a probe whose run is the baseline's own (a cap friction probed
     // at the scenario's value); such an effect gets one more probe, at a quarter of it
@@ -251,7 +294,8 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
                 .filter(|r| r.0 != x0),
         );
         let lo = p.default.unwrap_or(p.min).max(p.min);
-        parabola_through(&pts, lo, p.max.min(4.0 * p.probe))
+        let far = pts.iter().map(|q| q.0).fold(p.probe, f64::max);
+        parabola_through(&pts, lo, p.max.min(4.0 * far))
     };
     let mut parabola = BTreeMap::new();
     for info in &candidates {

@@ -322,8 +322,8 @@ mod load_cell_crosstalk;
 /// A user's own effect, not in the catalogue: measurements of the lab box whose vertical load
 /// cell picks up the shear force (coefficient 1, another packing, 1.5 % noise). With the
 /// built-in catalogue diagnose must say that no catalogued effect explains them well; with
-/// the effect registered through the same door it must give it a real share of the error,
-/// and calibrate must bring the error down.
+/// the effect registered through the same door it must rank it first, and calibrate must
+/// bring the error down.
 #[test]
 fn a_users_effect_is_found_once_registered() {
     let t = tmp();
@@ -349,24 +349,25 @@ fn a_users_effect_is_found_once_registered() {
         "{}",
         w.builtin.verdict
     );
-    // found: it takes a real share of the error (on this box it ties with friction_schedule
-    // near the packing scatter, so its place among the first two is not asserted)
-    let found = w
-        .extended
-        .ranking
-        .iter()
-        .find(|r| r.effect == load_cell_crosstalk::NAME)
-        .expect("the registered effect is probed");
+    // found: first, with a real share of the error (on this box it reaches the packing
+    // scatter beside friction_schedule, and its lower error ranks it first)
+    let top = &w.extended.ranking[0];
+    assert_eq!(
+        top.effect,
+        load_cell_crosstalk::NAME,
+        "{}",
+        w.extended.verdict
+    );
     assert!(
-        found.explained > 0.1,
+        top.explained > 0.1,
         "{} explains {:.2}: {}",
-        found.effect,
-        found.explained,
+        top.effect,
+        top.explained,
         w.extended.verdict
     );
     let c = &w.calibration;
     assert!(
-        c.error_after < 0.75 * c.error_before,
+        c.error_after < 0.6 * c.error_before,
         "error {} -> {}",
         c.error_before,
         c.error_after

@@ -44,6 +44,12 @@ pub(crate) fn grain(particles: usize, len: usize, piece: usize) -> usize {
     }
 }
 
+/// Bytes a slice holds (its length times its element size): what the state's `bytes`
+/// methods add up.
+pub(crate) fn slice_bytes<T>(v: &[T]) -> usize {
+    std::mem::size_of_val(v)
+}
+
 /// Loops shorter than this run serially (see [`grain`]).
 pub const SERIAL_BELOW: usize = 1500;
 

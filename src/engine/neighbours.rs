@@ -104,9 +104,7 @@ impl Neighbours {
     /// Bytes the lists hold (lengths times element sizes). The destructuring names every
     /// field, so a field added to the struct must be counted here.
     pub fn bytes(&self) -> ListBytes {
-        fn b<T>(v: &[T]) -> usize {
-            std::mem::size_of_val(v)
-        }
+        use super::slice_bytes as b;
         let Neighbours {
             skin: _,
             pi,

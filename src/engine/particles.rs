@@ -35,9 +35,7 @@ impl Particles {
     /// Bytes the particle arrays hold (their lengths times their element sizes). The
     /// destructuring names every field, so a field added to the struct must be counted here.
     pub fn bytes(&self) -> usize {
-        fn b<T>(v: &[T]) -> usize {
-            std::mem::size_of_val(v)
-        }
+        use super::slice_bytes as b;
         let Particles {
             pos,
             vel,

@@ -659,9 +659,13 @@ fn print_shear_summary(path: &Path, dir: &Path, s: &sheardem::protocol::shear_te
         s.cycles_to_liquefaction
             .map_or(String::new(), |c| format!("; liquefied in cycle {c}"))
     );
+    let unbalanced = if s.unbalanced_ratio_mean.is_finite() {
+        format!("{:.2e}", s.unbalanced_ratio_mean)
+    } else {
+        "not judged".to_string()
+    };
     println!(
-        "  quasi-static: unbalanced ratio {:.2e}, inertial number {:.2e}, top/bottom tau difference {:.1} %",
-        s.unbalanced_ratio_mean,
+        "  quasi-static: unbalanced ratio {unbalanced}, inertial number {:.2e}, top/bottom tau difference {:.1} %",
         s.inertial_number,
         100.0 * s.top_bottom_difference
     );

@@ -8,6 +8,10 @@ pub const UNBALANCED_LIMIT: f64 = 1e-3;
 pub const TOP_BOTTOM_LIMIT: f64 = 0.025;
 /// The usual quasi-static limit on the inertial number.
 pub const INERTIAL_LIMIT: f64 = 1e-3;
+/// Output rows where sigma'_v is below this share of sigma'_v0 are not judged by the
+/// unbalanced-force ratio: it divides by the mean contact force, which all but vanishes in a
+/// liquefied specimen (r_u above 0.95), so it would read large however slowly it shears.
+pub const UNBALANCED_STRESS_FLOOR: f64 = 0.05;
 
 /// Mean unbalanced force over mean contact force (PFC's ratio). Gravity is part of the
 /// unbalanced force, as in PFC.

@@ -59,7 +59,9 @@ pub struct ShearSummary {
     pub gamma_final_pct: f64,
     /// Peak shear stress (kPa).
     pub tau_peak_kpa: f64,
-    /// Mean unbalanced-force ratio during shear.
+    /// Mean unbalanced-force ratio during shear, over the output rows where sigma'_v is at
+    /// least [`quasi_static::UNBALANCED_STRESS_FLOOR`] of sigma'_v0 (NaN, null in JSON, when
+    /// there is none: the specimen liquefied at once).
     pub unbalanced_ratio_mean: f64,
     /// Inertial number of the shear stage.
     pub inertial_number: f64,
@@ -850,6 +852,8 @@ pub(crate) struct ShearLoop {
     tau_peak: f64,
     ub_sum: f64,
     ub_n: usize,
+    /// Output rows not judged by the unbalanced ratio (sigma'_v below its floor).
+    ub_unloaded: usize,
     top_bottom: f64,
     liquefied: Option<u32>,
     n: u64,
@@ -1110,6 +1114,7 @@ fn begin_shear(
         tau_peak: 0.0,
         ub_sum: 0.0,
         ub_n: 0,
+        ub_unloaded: 0,
         top_bottom: 0.0,
         liquefied: None,
         n: 0,
@@ -1276,7 +1281,9 @@ fn shear_stage(
                     .max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
             }
             let ub = record(&mut files, world, device, engine, &ls, &setup, &ch)?;
-            if ub.is_finite() {
+            if ch.sigma_v_kpa < quasi_static::UNBALANCED_STRESS_FLOOR * ls.sigma_v0 {
+                ls.ub_unloaded += 1;
+            } else if ub.is_finite() {
                 ls.ub_sum += ub;
                 ls.ub_n += 1;
             }
@@ -1353,9 +1360,25 @@ fn shear_stage(
     let inertial_number =
         quasi_static::inertial_number(setup.rate, setup.d_mean, setup.rho, ls.sigma_v0 * 1e3);
     let mut warnings = Vec::new();
-    if unbalanced_mean > quasi_static::UNBALANCED_LIMIT {
+    let floor_pct = 100.0 * quasi_static::UNBALANCED_STRESS_FLOOR;
+    if ls.ub_n == 0 && ls.ub_unloaded > 0 {
         warnings.push(format!(
-            "mean unbalanced-force ratio {unbalanced_mean:.2e} exceeds the seed's {:.0e}: shear more slowly",
+            "unbalanced-force ratio not judged: sigma'_v was below {floor_pct:.0} % of sigma'_v0 \
+             at every output row (the specimen liquefied)"
+        ));
+    } else if unbalanced_mean > quasi_static::UNBALANCED_LIMIT {
+        let over = if ls.ub_unloaded > 0 {
+            format!(
+                " (over the {} output rows with sigma'_v above {floor_pct:.0} % of sigma'_v0; \
+                 {} liquefied rows not judged)",
+                ls.ub_n, ls.ub_unloaded
+            )
+        } else {
+            String::new()
+        };
+        warnings.push(format!(
+            "mean unbalanced-force ratio {unbalanced_mean:.2e} exceeds the seed's {:.0e}{over}: \
+             shear more slowly",
             quasi_static::UNBALANCED_LIMIT
         ));
     }

@@ -1,7 +1,7 @@
 //! The `sheardem` command line. No physics here: commands parse their arguments, call the
 //! library and print a summary (or one JSON object with `--json`).
 use anyhow::{bail, Context, Result};
-use clap::{Parser, Subcommand};
+use clap::{Args, Parser, Subcommand};
 use sheardem::engine::BroadPhaseKind;
 use sheardem::scenario::{self, Scenario};
 use std::path::{Path, PathBuf};
@@ -18,20 +18,60 @@ struct Cli {
     command: Command,
 }
 
+/// The scenario a simulating command works on, with its overrides.
+#[derive(Args)]
+struct Model {
+    /// Scenario file (TOML).
+    scenario: PathBuf,
+    /// Override a scenario key by its dotted path, e.g. --set simulation.dt_s=1e-7 or
+    /// --set effects.cap_friction.mu=0.4 (an unknown key is an error).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+/// How a long command reports.
+#[derive(Args)]
+struct Voice {
+    /// Print one JSON object instead of the summary.
+    #[arg(long)]
+    json: bool,
+    /// No progress lines.
+    #[arg(long)]
+    quiet: bool,
+}
+
+/// What diagnose and calibrate share: the model, the measurements, where the runs go.
+#[derive(Args)]
+struct Lab {
+    #[command(flatten)]
+    model: Model,
+    /// Measured-data CSV.
+    #[arg(long)]
+    measured: PathBuf,
+    /// Output directory for the runs and the command's JSON (default: out/<scenario>-<command>).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Packing seed of the model (default: the scenario's).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    #[command(flatten)]
+    voice: Voice,
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run every stage of a scenario and write its outputs.
     ///
     /// Example: sheardem run scenarios/verification/hertz-impact.toml --out out/impact
     Run {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
+        #[command(flatten)]
+        model: Model,
         /// Output directory (default: out/<scenario name>).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Override a scenario key by its dotted path, e.g. --set simulation.dt_s=1e-7.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
         /// Random seed for generated specimens.
         #[arg(long)]
         seed: Option<u64>,
@@ -44,12 +84,8 @@ enum Command {
         /// Overwrite a non-empty output directory.
         #[arg(long)]
         force: bool,
-        /// Print one JSON object instead of the summary.
-        #[arg(long)]
-        json: bool,
-        /// No progress lines.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        voice: Voice,
     },
     /// Run a scenario and write only what a laboratory would have measured (strain, shear
     /// stress, vertical stress, r_u, time, cycle), resampled like a logger, with optional
@@ -57,14 +93,11 @@ enum Command {
     ///
     /// Example: sheardem synth scenarios/quick/steel/A-5.toml --out lab/a5.csv --noise 0.02
     Synth {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
+        #[command(flatten)]
+        model: Model,
         /// Measured-data CSV to write (its sidecar FILE.json beside it).
         #[arg(long)]
         out: PathBuf,
-        /// Override a scenario key, e.g. --set effects.cap_friction.mu=0.4.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
         /// Packing seed (default: the scenario's seed + 1000, so the "specimen" differs from the model's).
         #[arg(long)]
         seed: Option<u64>,
@@ -77,12 +110,8 @@ enum Command {
         /// Overwrite existing files.
         #[arg(long)]
         force: bool,
-        /// Print one JSON object instead of the summary.
-        #[arg(long)]
-        json: bool,
-        /// No progress lines.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        voice: Voice,
     },
     /// Error of a simulation against measurements: overall, per channel (tau, sigma_v, ru),
     /// per feature, and the strain ranges where each channel fails most.
@@ -105,67 +134,25 @@ enum Command {
     ///
     /// Example: sheardem diagnose scenarios/quick/steel/A-1.toml --measured lab/a5.csv --out out/diag
     Diagnose {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Measured-data CSV.
-        #[arg(long)]
-        measured: PathBuf,
-        /// Output directory for the probe runs and diagnose.json.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override a scenario key.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
-        /// Packing seed of the model.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Print one JSON object.
-        #[arg(long)]
-        json: bool,
-        /// No progress lines.
-        #[arg(long)]
-        quiet: bool,
+        #[command(flatten)]
+        lab: Lab,
     },
     /// Add an effect and fit its parameter to the measurements; prints the error at every
     /// iteration and reports the error before and after.
     ///
     /// Example: sheardem calibrate scenarios/quick/steel/A-1.toml --measured lab/a5.csv --with cap_friction
     Calibrate {
-        /// Scenario file (TOML).
-        scenario: PathBuf,
-        /// Measured-data CSV.
-        #[arg(long)]
-        measured: PathBuf,
+        #[command(flatten)]
+        lab: Lab,
         /// Effect to add and fit (see `sheardem effects`).
         #[arg(long = "with")]
         with: String,
-        /// Output directory for the runs and calibrate.json.
-        #[arg(long)]
-        out: Option<PathBuf>,
-        /// Override a scenario key.
-        #[arg(long = "set", value_name = "KEY=VALUE")]
-        set: Vec<String>,
         /// Start value of the parameter (e.g. diagnose's estimate).
         #[arg(long)]
         start: Option<f64>,
         /// Runs of the search.
         #[arg(long, default_value_t = 8)]
         iterations: usize,
-        /// Packing seed of the model.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
-        /// Print one JSON object.
-        #[arg(long)]
-        json: bool,
-        /// No progress lines.
-        #[arg(long)]
-        quiet: bool,
     },
     /// Write DIR/report.html: one self-contained page (plots inline, opens from disk) of a
     /// run, or of a diagnose or calibrate output (its best run, the effect ranking and the
@@ -228,10 +215,8 @@ fn main() -> ExitCode {
     // The whole command runs inside the worker pool, so that each parallel section of a step
     // starts on a worker instead of being handed over from the main thread.
     let threads = match &cli.command {
-        Command::Run { threads, .. }
-        | Command::Bench { threads, .. }
-        | Command::Diagnose { threads, .. }
-        | Command::Calibrate { threads, .. } => *threads,
+        Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
+        Command::Diagnose { lab } | Command::Calibrate { lab, .. } => lab.threads,
         Command::Effects { .. } | Command::Compare { .. } | Command::Report { .. } => Some(1),
         Command::Synth { .. } => None,
     };
@@ -270,15 +255,16 @@ fn default_out(scenario: &Path) -> PathBuf {
 fn run(cli: Cli) -> Result<()> {
     match cli.command {
         Command::Run {
-            scenario: path,
+            model: Model {
+                scenario: path,
+                set,
+            },
             out,
-            set,
             seed,
             threads: _,
             resume,
             force,
-            json,
-            quiet,
+            voice: Voice { json, quiet },
         } => {
             let sc = scenario::load(&path, &set)?;
             let dir = out.unwrap_or_else(|| default_out(&path));
@@ -342,15 +328,16 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Synth {
-            scenario: path,
+            model: Model {
+                scenario: path,
+                set,
+            },
             out,
-            set,
             seed,
             noise,
             points,
             force,
-            json,
-            quiet,
+            voice: Voice { json, quiet },
         } => {
             if out.exists() && !force {
                 bail!("{} exists; pass --force to overwrite it", out.display());
@@ -435,17 +422,9 @@ fn run(cli: Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Diagnose {
-            scenario: path,
-            measured,
-            out,
-            set,
-            seed,
-            threads: _,
-            json,
-            quiet,
-        } => {
-            let study = study(&path, &measured, out, &set, seed, quiet || json, "diagnose")?;
+        Command::Diagnose { lab } => {
+            let json = lab.voice.json;
+            let study = study(&lab, "diagnose")?;
             let d = sheardem::lab::diagnose::diagnose(&study)?;
             sheardem::output::write_atomic(
                 &study.work.join("diagnose.json"),
@@ -477,27 +456,13 @@ fn run(cli: Cli) -> Result<()> {
             Ok(())
         }
         Command::Calibrate {
-            scenario: path,
-            measured,
+            lab,
             with,
-            out,
-            set,
             start,
             iterations,
-            seed,
-            threads: _,
-            json,
-            quiet,
         } => {
-            let study = study(
-                &path,
-                &measured,
-                out,
-                &set,
-                seed,
-                quiet || json,
-                "calibrate",
-            )?;
+            let json = lab.voice.json;
+            let study = study(&lab, "calibrate")?;
             let c = sheardem::lab::calibrate::calibrate(&study, &with, start, iterations, |it| {
                 if !json {
                     let p: Vec<String> = it
@@ -521,7 +486,7 @@ fn run(cli: Cli) -> Result<()> {
                 serde_json::to_string_pretty(&c)?.as_bytes(),
             )?;
             let calibrated = study.work.join("calibrated.toml");
-            write_calibrated(&path, &set, &c, &calibrated)?;
+            write_calibrated(&lab.model.scenario, &lab.model.set, &c, &calibrated)?;
             if json {
                 println!("{}", serde_json::to_string(&c)?);
             } else {
@@ -681,20 +646,13 @@ fn print_shear_summary(path: &Path, dir: &Path, s: &sheardem::protocol::shear_te
 }
 
 /// Load a scenario and measurements and consolidate the model once.
-fn study(
-    path: &Path,
-    measured: &Path,
-    out: Option<PathBuf>,
-    set: &[String],
-    seed: Option<u64>,
-    quiet: bool,
-    what: &str,
-) -> Result<sheardem::lab::probe::Study> {
-    let Scenario::Shear(s) = scenario::load(path, set)? else {
+fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study> {
+    let path = &lab.model.scenario;
+    let Scenario::Shear(s) = scenario::load(path, &lab.model.set)? else {
         bail!("{}: {what} needs a simple_shear scenario", path.display());
     };
-    let m = sheardem::lab::measured::read(measured)?;
-    let dir = out.unwrap_or_else(|| {
+    let m = sheardem::lab::measured::read(&lab.measured)?;
+    let dir = lab.out.clone().unwrap_or_else(|| {
         let mut d = default_out(path);
         d.set_file_name(format!(
             "{}-{what}",
@@ -703,8 +661,9 @@ fn study(
         d
     });
     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let quiet = lab.voice.quiet || lab.voice.json;
     let mut progress = sheardem::protocol::progress::Progress::new(quiet);
-    sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, seed, &mut progress)
+    sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)
 }
 
 /// The scenario with its `--set` overrides and the calibrated effect, as a file the next run

@@ -1,14 +1,22 @@
 //! sheardem: a discrete-element virtual laboratory for the constant-volume stacked-ring simple
 //! shear test of granular soils.
 //!
-//! The pipeline, one module per stage:
+//! The pipeline, one module per stage, in the order a run goes through them:
 //!
+//! - [`scenario`]: TOML scenario files, strict, with `--set` overrides;
+//! - [`specimen`]: which grains (radius, rolling resistance) and where they start;
+//! - [`device`]: a library of rigid parts (planes, caps, rings, boxes) as Parry shapes and the
+//!   kinematic bodies that carry them, with their servos;
 //! - [`engine`]: particles, walls, broad phase, contacts, force stage, integration, one step;
-//! - [`device`]: the device's parts (planes, caps, rings) as Parry shapes and the bodies that
-//!   carry them;
-//! - [`scenario`]: TOML scenario files and their validation;
-//! - [`output`]: CSV files and run summaries;
-//! - [`bench`]: the `ringpack` benchmark.
+//! - [`effects`]: physical effects that hook into the run through one trait (LAMMPS fixes);
+//! - [`protocol`]: the stages of a test (prepare, consolidate, shear);
+//! - [`measure`]: what the laboratory sees at the boundaries, measurement spheres,
+//!   quasi-static checks;
+//! - [`output`]: CSV tables, VTK snapshots and summaries, written atomically;
+//! - [`lab`]: the lab workflow (measured data, synth, compare, diagnose, calibrate);
+//! - [`report`]: one self-contained HTML page of a run or a diagnosis;
+//! - [`table`]: strict reading of the CSV tables users hand in;
+//! - [`bench`](mod@bench): the `ringpack` benchmark.
 //!
 //! Contact laws themselves live in the `contact` crate; this crate only evaluates them.
 
@@ -26,6 +34,7 @@ pub mod protocol;
 pub mod report;
 pub mod scenario;
 pub mod specimen;
+pub mod table;
 
 /// Three-vector of f64, the type of every position, velocity and force.
 pub type Vec3 = nalgebra::Vector3<f64>;

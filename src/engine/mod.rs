@@ -50,10 +50,10 @@ pub(crate) fn slice_bytes<T>(v: &[T]) -> usize {
     std::mem::size_of_val(v)
 }
 
-/// Loops shorter than this run serially (see [`grain`]).
+/// Loops shorter than this run serially (see `engine::grain`).
 pub const SERIAL_BELOW: usize = 1500;
 
-/// Specimens smaller than this step serially (see [`grain`]). Measured on 2 cores: the
+/// Specimens smaller than this step serially (see `engine::grain`). Measured on 2 cores: the
 /// 1,000-sphere quick twins shear 10-15 % slower when loops over more than 600 or 1,500 items
 /// are shared; the 2,250-sphere bidisperse twin 15 % faster when every loop over 1,500 items or
 /// more is (against 6,000).

@@ -1,6 +1,7 @@
 //! Measured data: CSV with `gamma_pct,tau_kpa,sigma_v_kpa` (required) and `time_s`, `cycle`,
 //! `ru` (optional), rows in test order, blank lines and `#` comments allowed; an optional
 //! sidecar `FILE.json` with the test's metadata. Bad rows are reported by line number.
+use crate::table::Table;
 use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -114,77 +115,33 @@ pub fn read(path: &Path) -> Result<Measured> {
 
 /// Parse measured CSV text.
 pub fn parse(text: &str) -> Result<Vec<Sample>> {
-    let mut header: Option<Vec<String>> = None;
-    let mut idx: [Option<usize>; 6] = [None; 6];
-    const NAMES: [&str; 6] = [
-        "gamma_pct",
-        "tau_kpa",
-        "sigma_v_kpa",
-        "time_s",
-        "cycle",
-        "ru",
-    ];
+    let Some(t) = Table::parse(text)? else {
+        bail!("the file is empty (no header)");
+    };
+    let (gamma, tau, sigma) = (
+        t.require("gamma_pct")?,
+        t.require("tau_kpa")?,
+        t.require("sigma_v_kpa")?,
+    );
+    let (time, cycle, ru) = (t.column("time_s"), t.column("cycle"), t.column("ru"));
     let mut out = Vec::new();
-    for (n, raw) in text.lines().enumerate() {
-        let line_no = n + 1;
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        let Some(h) = &header else {
-            let h: Vec<String> = fields.iter().map(|s| s.to_string()).collect();
-            for (k, name) in NAMES.iter().enumerate() {
-                idx[k] = h.iter().position(|c| c == name);
-            }
-            for (k, name) in NAMES.iter().enumerate().take(3) {
-                if idx[k].is_none() {
-                    bail!(
-                        "line {line_no}: the header lacks the required column `{name}` (has: {})",
-                        h.join(", ")
-                    );
-                }
-            }
-            header = Some(h);
-            continue;
-        };
-        if fields.len() != h.len() {
-            bail!(
-                "line {line_no}: {} fields, the header has {}",
-                fields.len(),
-                h.len()
-            );
-        }
-        let get = |k: usize| -> Result<Option<f64>> {
-            let Some(i) = idx[k] else { return Ok(None) };
-            let s = fields[i];
-            if s.is_empty() && k >= 3 {
-                return Ok(None);
-            }
-            let v: f64 = s
-                .parse()
-                .with_context(|| format!("line {line_no}: {} = `{s}` is not a number", NAMES[k]))?;
-            if !v.is_finite() {
-                bail!("line {line_no}: {} = {s} is not finite", NAMES[k]);
-            }
-            Ok(Some(v))
-        };
-        let cycle = match get(4)? {
+    for row in &t.rows {
+        let cycle = match row.optional(cycle, "cycle")? {
             None => 0,
             Some(c) if c >= 0.0 && c.fract() == 0.0 => c as u32,
-            Some(c) => bail!("line {line_no}: cycle = {c} must be a whole number >= 0"),
+            Some(c) => bail!(
+                "line {}: cycle = {c} must be a whole number >= 0",
+                row.line_no
+            ),
         };
         out.push(Sample {
-            time_s: get(3)?,
+            time_s: row.optional(time, "time_s")?,
             cycle,
-            gamma_pct: get(0)?.unwrap(),
-            tau_kpa: get(1)?.unwrap(),
-            sigma_v_kpa: get(2)?.unwrap(),
-            ru: get(5)?,
+            gamma_pct: row.number(gamma, "gamma_pct")?,
+            tau_kpa: row.number(tau, "tau_kpa")?,
+            sigma_v_kpa: row.number(sigma, "sigma_v_kpa")?,
+            ru: row.optional(ru, "ru")?,
         });
-    }
-    if header.is_none() {
-        bail!("the file is empty (no header)");
     }
     if out.len() < 2 {
         bail!("at least two data rows are needed, found {}", out.len());

@@ -7,6 +7,7 @@
 //! V = W_s / (G_s rho_w) (4.2) gives beta, and each sphere has D = d2 cbrt(beta AR) (4.3) and
 //! mu_r = multiplier (1 - S_A) (4.4).
 use super::Grain;
+use crate::table::Table;
 use anyhow::{bail, Context, Result};
 use std::path::Path;
 
@@ -32,54 +33,23 @@ pub fn read(path: &Path) -> Result<Vec<TstParticle>> {
 
 /// Parse TST CSV text (see [`read`]).
 pub fn parse(text: &str) -> Result<Vec<TstParticle>> {
-    let mut rows = Vec::new();
-    let mut header: Option<Vec<String>> = None;
+    let Some(t) = Table::parse(text)? else {
+        bail!("empty table (no header)");
+    };
+    const NAMES: [&str; 4] = ["d1_mm", "d2_mm", "aspect_ratio", "sphericity"];
     let mut idx = [0usize; 4];
-    for (n, raw) in text.lines().enumerate() {
-        let line_no = n + 1;
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(|s| s.trim()).collect();
-        let Some(h) = &header else {
-            let h: Vec<String> = fields.iter().map(|s| s.to_string()).collect();
-            for (k, name) in ["d1_mm", "d2_mm", "aspect_ratio", "sphericity"]
-                .iter()
-                .enumerate()
-            {
-                idx[k] = h.iter().position(|c| c == name).with_context(|| {
-                    format!(
-                        "line {line_no}: header lacks column `{name}` (has: {})",
-                        h.join(", ")
-                    )
-                })?;
-            }
-            header = Some(h);
-            continue;
-        };
-        if fields.len() != h.len() {
-            bail!(
-                "line {line_no}: {} fields, the header has {}",
-                fields.len(),
-                h.len()
-            );
-        }
-        let get = |k: usize, name: &str| -> Result<f64> {
-            let s = fields[idx[k]];
-            let v: f64 = s
-                .parse()
-                .with_context(|| format!("line {line_no}: {name} = `{s}` is not a number"))?;
-            if !v.is_finite() {
-                bail!("line {line_no}: {name} = {s} is not finite");
-            }
-            Ok(v)
-        };
+    for (k, name) in NAMES.iter().enumerate() {
+        idx[k] = t.require(name)?;
+    }
+    let mut rows = Vec::new();
+    for row in &t.rows {
+        let line_no = row.line_no;
+        let get = |k: usize| row.number(idx[k], NAMES[k]);
         let p = TstParticle {
-            d1_mm: get(0, "d1_mm")?,
-            d2_mm: get(1, "d2_mm")?,
-            aspect_ratio: get(2, "aspect_ratio")?,
-            sphericity: get(3, "sphericity")?,
+            d1_mm: get(0)?,
+            d2_mm: get(1)?,
+            aspect_ratio: get(2)?,
+            sphericity: get(3)?,
         };
         if p.d1_mm <= 0.0 || p.d2_mm <= 0.0 {
             bail!("line {line_no}: d1_mm and d2_mm must be positive");
@@ -97,9 +67,6 @@ pub fn parse(text: &str) -> Result<Vec<TstParticle>> {
             );
         }
         rows.push(p);
-    }
-    if header.is_none() {
-        bail!("empty table (no header)");
     }
     if rows.is_empty() {
         bail!("the table has a header but no particles");

@@ -293,7 +293,9 @@ impl Effect for CapGlue {
     }
     /// Each cap holds its glued spheres: the force that takes (minus the contact forces they
     /// feel along x) is part of that cap's shear force, at the bottom (tau) and at the top.
+    /// It needs x among the axes a glued sphere is held along.
     fn measure(&self, c: &mut Channels, world: &World, device: &Device) {
+        const _: () = assert!(crate::engine::particles::GLUE_HOLDS[0]);
         if !self.glue {
             return;
         }

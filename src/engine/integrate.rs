@@ -3,12 +3,12 @@
 //! `v(t + dt/2) = v(t) + F(t) dt / 2m`, `x(t + dt) = x(t) + v(t + dt/2) dt`, forces at
 //! `t + dt`, then `v(t + dt) = v(t + dt/2) + F(t + dt) dt / 2m`; the same for spins with the
 //! moment and the moment of inertia. Spheres need no orientation.
-use super::particles::Particles;
+use super::particles::{Particles, GLUE_HOLDS};
 use crate::Vec3;
 use rayon::prelude::*;
 
 /// Half a velocity update: `v += F dt/2 / m`, `w += M dt/2 / I`; glued particles take their
-/// group's x and y velocity, spin-locked ones keep zero spin.
+/// group's velocity along the axes of [`GLUE_HOLDS`], spin-locked ones keep zero spin.
 pub fn half_kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3]) {
     kick(p, dt, glue_velocity, false);
 }
@@ -44,8 +44,11 @@ fn kick(p: &mut Particles, dt: f64, glue_velocity: &[Vec3], drift: bool) {
             *w += torque[i] * (h / inertia[i]);
             if glue[i] > 0 {
                 let g = glue_velocity[glue[i] as usize - 1];
-                v.x = g.x;
-                v.y = g.y;
+                for k in 0..3 {
+                    if GLUE_HOLDS[k] {
+                        v[k] = g[k];
+                    }
+                }
             }
             if spin_lock[i] {
                 *w = Vec3::zeros();

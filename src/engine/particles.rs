@@ -24,8 +24,8 @@ pub struct Particles {
     pub material: Vec<u16>,
     /// Rolling-resistance coefficient of each particle.
     pub mu_r: Vec<f64>,
-    /// Glue group: 0 = free; g > 0 = its x and y velocity is that of group g (a cap), see
-    /// [`World::glue_velocity`](super::World::glue_velocity).
+    /// Glue group: 0 = free; g > 0 = its velocity along the axes of [`GLUE_HOLDS`] is that of
+    /// group g (a cap), see [`World::glue_velocity`](super::World::glue_velocity).
     pub glue: Vec<u8>,
     /// Spin held at zero.
     pub spin_lock: Vec<bool>,
@@ -104,6 +104,19 @@ impl Particles {
     pub fn max_radius(&self) -> f64 {
         self.radius.iter().copied().fold(0.0, f64::max)
     }
+}
+
+/// The axes along which a glued sphere moves with its group, x y z: the cap carries it in the
+/// direction of shear and across it (the seed holds x only; holding x alone lets the glued
+/// spheres plough sideways), while z stays free so that the sphere still takes its share of
+/// the vertical load. The kick, the unbalanced-force ratio and the glue effect's measured
+/// shear force all follow this one definition.
+pub const GLUE_HOLDS: [bool; 3] = [true, true, false];
+
+/// The part of a glued sphere's force (or velocity) along the axes its group leaves free.
+#[inline]
+pub fn glue_free_part(v: Vec3) -> Vec3 {
+    Vec3::from_fn(|k, _| if GLUE_HOLDS[k] { 0.0 } else { v[k] })
 }
 
 /// Order items along a Morton (Z-order) curve of cells of size `cell`, so that neighbours in

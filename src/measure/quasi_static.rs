@@ -1,5 +1,6 @@
 //! Quasi-static checks (SPEC 2.3): mean unbalanced-force ratio, inertial number,
 //! coordination number.
+use crate::engine::particles::glue_free_part;
 use crate::engine::{Neighbours, World};
 
 /// The seed's limit on the mean unbalanced-force ratio.
@@ -20,12 +21,18 @@ pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
     if p.is_empty() {
         return 0.0;
     }
-    // a glued sphere's x and y are held by its cap: only its z force is out of balance
+    // a glued sphere is held by its cap along GLUE_HOLDS: only the rest is out of balance
     let unbalanced: f64 = p
         .force
         .iter()
         .zip(&p.glue)
-        .map(|(f, &g)| if g > 0 { f.z.abs() } else { f.norm() })
+        .map(|(f, &g)| {
+            if g > 0 {
+                glue_free_part(*f).norm()
+            } else {
+                f.norm()
+            }
+        })
         .sum::<f64>()
         / p.len() as f64;
     let (mut sum, mut n) = (0.0, 0usize);

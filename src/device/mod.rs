@@ -18,7 +18,7 @@ pub mod stacked_ring;
 pub use body::{Bodies, Body, BodyId, Drive};
 pub use servo::{Servo, ServoLaw};
 
-use crate::engine::WallSet;
+use crate::engine::{WallId, WallSet};
 
 /// A built device: its walls (for the engine), its bodies (which move them), and the roles
 /// the protocol needs.
@@ -46,18 +46,22 @@ pub struct Device {
 }
 
 impl Device {
+    /// The cap walls, bottom then top: the first wall of each cap body (the device builders put
+    /// it there; a cap body also carries the end rings fixed to it).
+    pub fn caps(&self) -> [WallId; 2] {
+        let b = &self.bodies.bodies;
+        [b[self.bottom_cap].walls[0], b[self.top_cap].walls[0]]
+    }
+
+    /// Whether wall `w` is one of the two caps (and not, say, a ring fixed to a cap).
+    pub fn is_cap(&self, w: WallId) -> bool {
+        self.caps().contains(&w)
+    }
+
     /// Which walls are caps (true) or lateral parts (false), in wall order.
     pub fn cap_walls(&self) -> Vec<bool> {
-        let caps = [self.bottom_cap, self.top_cap];
-        let mut is_cap = vec![false; self.walls.len()];
-        for b in caps {
-            for w in &self.bodies.bodies[b].walls {
-                let name = &self.walls.get(*w).name;
-                if name.ends_with("_cap") {
-                    is_cap[w.0 as usize] = true;
-                }
-            }
-        }
-        is_cap
+        (0..self.walls.len())
+            .map(|i| self.is_cap(WallId(i as u16)))
+            .collect()
     }
 }

@@ -271,10 +271,8 @@ impl Effect for CapGlue {
         if ctx.stage != Stage::Shear {
             return;
         }
-        let caps = [ctx.device.bottom_cap, ctx.device.top_cap];
         let nb = ctx.neighbours;
-        for (group, body) in caps.iter().enumerate() {
-            let cap_wall = ctx.device.bodies.bodies[*body].walls[0];
+        for (group, cap_wall) in ctx.device.caps().into_iter().enumerate() {
             for s in 0..nb.wp.len() {
                 if nb.ww[s] == cap_wall.0 && nb.wall_force[s].overlap > 0.0 {
                     let i = nb.wp[s] as usize;
@@ -476,11 +474,7 @@ impl Effect for FrictionSchedule {
             m.tangential.set_friction(mu);
         }
         let n = inter.materials;
-        let caps: Vec<u16> = [ctx.device.bottom_cap, ctx.device.top_cap]
-            .iter()
-            .map(|b| ctx.device.bodies.bodies[*b].walls[0].0)
-            .collect();
-        for w in caps {
+        for w in ctx.device.caps().map(|w| w.0) {
             for a in 0..n {
                 inter.wall[w as usize * n + a].tangential.set_friction(mu);
             }

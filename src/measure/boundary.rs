@@ -9,7 +9,7 @@
 //! - the "actual" strain: minus the slope of ux against z through the free rings only (the
 //!   bottom cap moves in +x, so a positive strain has ux falling with height).
 use crate::device::Device;
-use crate::engine::{Neighbours, World};
+use crate::engine::{Neighbours, WallId, World};
 
 /// One sample of the boundary channels.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
@@ -49,13 +49,13 @@ pub struct Reference {
 
 /// z of the bottom cap's face and of the top cap's face (m).
 pub fn cap_faces(world: &World, device: &Device) -> (f64, f64) {
-    // a cap body's first wall is its cap (the device builders put it there)
-    let face = |body: usize, up: bool| {
-        let w = world.walls.get(device.bodies.bodies[body].walls[0]);
+    let [bottom, top] = device.caps();
+    let face = |cap: WallId, up: bool| {
+        let w = world.walls.get(cap);
         let half = w.shape.compute_local_aabb().half_extents().z;
         w.origin().z + if up { half } else { -half }
     };
-    (face(device.bottom_cap, true), face(device.top_cap, false))
+    (face(bottom, true), face(top, false))
 }
 
 /// Height between the cap faces (m).
@@ -79,11 +79,11 @@ pub fn sample(world: &World, device: &Device, _nb: &Neighbours, r: &Reference) -
     let tau_top = top.force.x / a / 1e3;
     let sigma_v = top.force.z / a / 1e3;
     let h = height(world, device);
-    let gamma = (world.walls.get(bottom.walls[0]).origin().x - r.x0_m) / r.height_m * 100.0;
+    let gamma = (world.walls.get(device.caps()[0]).origin().x - r.x0_m) / r.height_m * 100.0;
     // ring pressure: every wall that is not a cap
     let mut normal = 0.0;
-    for w in &world.walls.walls {
-        if !w.name.ends_with("_cap") {
+    for (i, w) in world.walls.walls.iter().enumerate() {
+        if !device.is_cap(WallId(i as u16)) {
             normal += w.normal_sum;
         }
     }

@@ -1052,11 +1052,7 @@ fn begin_shear(
     device.bodies.bodies[top].drive = [Drive::Fixed; 3];
     let h0 = boundary::height(world, device);
     let sigma_v0 = device.bodies.bodies[top].force.z / device.area_m2 / 1e3;
-    let x0 = world
-        .walls
-        .get(device.bodies.bodies[bottom].walls[0])
-        .origin()
-        .x;
+    let x0 = world.walls.get(device.caps()[0]).origin().x;
     let cyclic = sh.mode == "cyclic";
     if cyclic {
         set_cyclic_target(sh, device, sigma_v0, sh.csr.unwrap_or(0.0), 1.0);
@@ -1070,10 +1066,7 @@ fn begin_shear(
     }
     let ms = if sc.measurement.enabled {
         let (bz, tz) = boundary::cap_faces(world, device);
-        let axis = world
-            .walls
-            .get(device.bodies.bodies[bottom].walls[0])
-            .origin();
+        let axis = world.walls.get(device.caps()[0]).origin();
         let spheres = regions::layout(
             &sc.measurement.layout(),
             regions::d50(&world.particles.radius),
@@ -1182,10 +1175,10 @@ fn record(
         .chain(std::iter::once(&device.top_cap))
     {
         for w in &device.bodies.bodies[*b].walls {
-            let wall = world.walls.get(*w);
-            if wall.name.ends_with("_cap") {
+            if device.is_cap(*w) {
                 continue;
             }
+            let wall = world.walls.get(*w);
             files.rings.row([
                 t.clone(),
                 num(ch.gamma_pct),

@@ -241,8 +241,16 @@ fn shear_box_scenario_runs_with_rigid_walls() {
     let r = quick("shear_box/steel-box", &[]);
     assert_eq!(r.summary["particles"].as_u64(), Some(600));
     assert_eq!(r.summary["stopped_because"].as_str(), Some("target_strain"));
+    // the loose box liquefies by 0.4 % (its logged peak is about 4.4 kPa); caps that did not
+    // grip would leave it near zero
     let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
-    assert!(peak > 5.0, "the box transmits shear: peak {peak} kPa");
+    assert!(peak > 2.0, "the box transmits shear: peak {peak} kPa");
+    let logged = r
+        .shear
+        .iter()
+        .map(|row| f(row, "tau_kpa").abs())
+        .fold(0.0, f64::max);
+    assert_eq!(peak, logged, "the summary's peak is the logged curve's");
     // the walls normal to x ride along: their displacement is half the cap's
     let (prof, cap) = final_profile(r);
     let xwall = prof.iter().map(|p| p.1).fold(f64::MIN, f64::max);

@@ -57,7 +57,7 @@ pub struct ShearSummary {
     pub stopped_because: String,
     /// Shear strain reached (%).
     pub gamma_final_pct: f64,
-    /// Peak shear stress (kPa).
+    /// Peak |tau| over the output rows of shear.csv (kPa): the logged curve's peak.
     pub tau_peak_kpa: f64,
     /// Mean unbalanced-force ratio during shear, over the output rows where sigma'_v is at
     /// least [`quasi_static::UNBALANCED_STRESS_FLOOR`] of sigma'_v0 (NaN, null in JSON, when
@@ -1259,7 +1259,6 @@ fn shear_stage(
         let g = ch.gamma_pct;
         ls.path += (g - ls.last_gamma).abs();
         ls.last_gamma = g;
-        ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
         if let Some(s) = files.snapshots.as_mut() {
             if ls.path >= ls.next_snapshot {
                 s.frame(world, g)?;
@@ -1267,6 +1266,9 @@ fn shear_stage(
             }
         }
         if ls.path >= ls.next_out {
+            // the peak is the logged curve's, as a laboratory reads it (the force on the cap
+            // between two rows jumps with every rearrangement)
+            ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
             // the seed's check, on output rows once shear is established
             if ls.path > 0.1 && ch.tau_kpa.abs() > 0.2 * ls.tau_peak {
                 ls.top_bottom = ls
@@ -1322,6 +1324,7 @@ fn shear_stage(
             None
         };
         if let Some(why) = stop {
+            ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
             record(&mut files, world, device, engine, &ls, &setup, &ch)?;
             stopped = why.to_string();
             break;

@@ -1,7 +1,11 @@
 //! Strict reading of the comma-separated tables users hand in (measured data, TST shape
 //! tables). `#` comments and blank lines are skipped, the first other line is the header,
 //! every row has as many fields as the header, every number is finite, and each error names
-//! its line.
+//! its line. A field in double quotes, as spreadsheets write them, is read without them (a
+//! field holding a comma is not: no number does). Written by hand rather than on the `csv`
+//! crate (which writes the outputs and reads them back for reports): csv's record positions
+//! leave blank and comment lines out of the line count, and a user's error must name the
+//! line the user sees in an editor.
 use anyhow::{bail, Context, Result};
 
 /// A parsed table: its header and its data rows, in file order.
@@ -21,6 +25,14 @@ pub struct Row<'a> {
     fields: Vec<&'a str>,
 }
 
+/// A field without surrounding blanks and double quotes.
+fn unquote(field: &str) -> &str {
+    let f = field.trim();
+    f.strip_prefix('"')
+        .and_then(|g| g.strip_suffix('"'))
+        .map_or(f, str::trim)
+}
+
 impl<'a> Table<'a> {
     /// Split `text` into header and rows; `None` when there is no header at all.
     pub fn parse(text: &'a str) -> Result<Option<Self>> {
@@ -31,7 +43,7 @@ impl<'a> Table<'a> {
             if line.is_empty() || line.starts_with('#') {
                 continue;
             }
-            let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+            let fields: Vec<&str> = line.split(',').map(unquote).collect();
             let Some(t) = table.as_mut() else {
                 table = Some(Table {
                     header: fields.iter().map(|s| s.to_string()).collect(),
@@ -121,5 +133,9 @@ mod tests {
         let e = t.rows[0].number(0, "a").unwrap_err().to_string();
         assert_eq!(e, "line 2: a = NaN is not finite");
         assert!(Table::parse("# nothing\n").unwrap().is_none());
+        // a spreadsheet's quoting
+        let t = Table::parse("\"a\",\"b\"\n\"1\", 2\n").unwrap().unwrap();
+        assert_eq!(t.header, ["a", "b"]);
+        assert_eq!(t.rows[0].number(0, "a").unwrap(), 1.0);
     }
 }

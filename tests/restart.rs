@@ -104,6 +104,38 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
+    let resume = || {
+        sheardem(&[
+            "run",
+            SCENARIO,
+            "--out",
+            dir.to_str().unwrap(),
+            "--quiet",
+            "--resume",
+            "--set",
+            "shear.target_strain_pct=0.2",
+        ])
+    };
+    let original = std::fs::read(&ck).unwrap();
+    // of an older format, whose layout after the head differs: refused for its format
+    // (bincode: the magic string's u64 length and 19 bytes, then the u32 format)
+    let magic = b"sheardem-checkpoint";
+    assert_eq!(&original[8..27], magic);
+    let mut old = original[..27].to_vec();
+    old.extend_from_slice(&2u32.to_le_bytes());
+    old.extend_from_slice(&[0u8; 16]);
+    std::fs::write(&ck, &old).unwrap();
+    let o = resume();
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!(
+            "checkpoint format 2, this build reads format {}",
+            sheardem::protocol::shear_test::CHECKPOINT_FORMAT
+        )),
+        "{err}"
+    );
+    std::fs::write(&ck, &original).unwrap();
     // damaged
     let mut bytes = std::fs::read(&ck).unwrap();
     bytes.truncate(bytes.len() / 2);

@@ -1458,8 +1458,9 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
     move |e| anyhow::Error::new(e).context(format!("the {stage} stage stopped"))
 }
 
-/// Format version of checkpoint files; a file of another version is refused.
-pub const CHECKPOINT_FORMAT: u32 = 2;
+/// Format version of checkpoint files; a file of another version is refused. Bump it with
+/// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows).
+pub const CHECKPOINT_FORMAT: u32 = 3;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).
@@ -1491,8 +1492,16 @@ struct BodyState {
 }
 
 /// Everything a consolidated specimen needs beyond what its scenario rebuilds.
+/// The first fields of every checkpoint, whatever its format.
+#[derive(serde::Deserialize)]
+struct CheckpointHead {
+    magic: String,
+    format: u32,
+}
+
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
+    /// [`CheckpointHead`]'s two fields come first.
     magic: String,
     format: u32,
     fingerprint: String,
@@ -1637,22 +1646,26 @@ impl ConsolidatedSpecimen {
     ) -> Result<(Self, Option<ShearLoop>)> {
         let bytes = std::fs::read(path)
             .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
-        let ck: Checkpoint = bincode::deserialize(&bytes).map_err(|e| {
+        let damaged = |e: bincode::Error| {
             anyhow::anyhow!(
                 "{} is damaged or not a sheardem checkpoint ({e})",
                 path.display()
             )
-        })?;
-        if ck.magic != CHECKPOINT_MAGIC {
+        };
+        // the head first: a file of another format has another layout after it, and must be
+        // refused for its format, not reported as damaged
+        let head: CheckpointHead = bincode::deserialize(&bytes).map_err(damaged)?;
+        if head.magic != CHECKPOINT_MAGIC {
             bail!("{} is not a sheardem checkpoint", path.display());
         }
-        if ck.format != CHECKPOINT_FORMAT {
+        if head.format != CHECKPOINT_FORMAT {
             bail!(
                 "{} has checkpoint format {}, this build reads format {CHECKPOINT_FORMAT}; run again without --resume",
                 path.display(),
-                ck.format
+                head.format
             );
         }
+        let ck: Checkpoint = bincode::deserialize(&bytes).map_err(damaged)?;
         if ck.fingerprint != fingerprint {
             bail!(
                 "{} was written for another scenario, seed or --set overrides; run again without --resume or with the same arguments",

@@ -93,10 +93,10 @@ fn sphere_on_ring_face_and_edge_gives_hertz_force() {
     let nb = &e.neighbours;
     let slot = |p: u32| {
         let v: Vec<_> = (0..nb.wp.len())
-            .filter(|&s| nb.wp[s] == p && nb.wall_force[s].overlap > 0.0)
+            .filter(|&s| nb.wp[s] == p && nb.wall_contact[s].overlap > 0.0)
             .collect();
         assert_eq!(v.len(), 1, "particle {p} should touch exactly one part");
-        nb.wall_force[v[0]]
+        nb.wall_contact[v[0]]
     };
     let f = slot(0);
     assert!((f.overlap - d).abs() < 1e-12, "{}", f.overlap);

@@ -274,7 +274,7 @@ impl Effect for CapGlue {
         let nb = ctx.neighbours;
         for (group, cap_wall) in ctx.device.caps().into_iter().enumerate() {
             for s in 0..nb.wp.len() {
-                if nb.ww[s] == cap_wall.0 && nb.wall_force[s].overlap > 0.0 {
+                if nb.ww[s] == cap_wall.0 && nb.wall_contact[s].overlap > 0.0 {
                     let i = nb.wp[s] as usize;
                     if self.glue {
                         ctx.world.particles.glue[i] = group as u8 + 1;

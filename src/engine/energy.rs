@@ -32,7 +32,7 @@ pub fn energy(p: &Particles, nb: &Neighbours, inter: &Interactions, gravity: Vec
         e.rotational += 0.5 * p.inertia[i] * p.omega[i].norm_squared();
         e.gravitational -= p.mass[i] * gravity.dot(&p.pos[i]);
     }
-    for (s, o) in nb.pair_force.iter().enumerate() {
+    for (s, o) in nb.pair_contact.iter().enumerate() {
         if o.overlap > 0.0 {
             let (i, j) = (nb.pi[s] as usize, nb.pj[s] as usize);
             let r = p.radius[i] * p.radius[j] / (p.radius[i] + p.radius[j]);
@@ -41,7 +41,7 @@ pub fn energy(p: &Particles, nb: &Neighbours, inter: &Interactions, gravity: Vec
                 .normal_energy(o.overlap, r);
         }
     }
-    for (s, o) in nb.wall_force.iter().enumerate() {
+    for (s, o) in nb.wall_contact.iter().enumerate() {
         if o.overlap > 0.0 {
             let i = nb.wp[s] as usize;
             e.elastic += inter

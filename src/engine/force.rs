@@ -5,7 +5,7 @@
 //! first body, then where it is the second, then its wall slots). No atomics, no locks, and
 //! the same floating-point sums for any number of threads.
 use super::interactions::Interactions;
-use super::neighbours::{Neighbours, SlotForce};
+use super::neighbours::{Neighbours, SlotContact, SlotForce};
 use super::particles::Particles;
 use super::walls::WallSet;
 use crate::device::parts::dispatcher;
@@ -27,22 +27,24 @@ pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt:
     nb.pair_history
         .par_iter_mut()
         .zip(nb.pair_force.par_iter_mut())
+        .zip(nb.pair_contact.par_iter_mut())
         .enumerate()
         .with_min_len(super::grain(p.len(), nb.pi.len(), MIN_LEN))
-        .for_each(|(s, (h, out))| {
+        .for_each(|(s, ((h, f), c))| {
             let (i, j) = (pi[s] as usize, pj[s] as usize);
-            pair_force(p, inter, i, j, dt, h, out);
+            pair_force(p, inter, i, j, dt, h, f, c);
         });
 }
 
 /// Clear a slot that is not in contact. Most such slots were already clear: test before
 /// writing, so that they cost one read instead of a write of the whole slot. History is only
 /// ever held by a slot in contact at its last evaluation (rebuilds carry the output with the
-/// history), so the output's overlap tells whether either needs clearing.
+/// history), so the contact's overlap tells whether any of them needs clearing.
 #[inline]
-fn clear(h: &mut History, out: &mut SlotForce) {
-    if out.overlap != 0.0 {
-        *out = SlotForce::default();
+fn clear(h: &mut History, f: &mut SlotForce, c: &mut SlotContact) {
+    if c.overlap != 0.0 {
+        *f = SlotForce::default();
+        *c = SlotContact::default();
         *h = History::default();
     }
 }
@@ -56,14 +58,15 @@ fn pair_force(
     j: usize,
     dt: f64,
     h: &mut History,
-    out: &mut SlotForce,
+    f: &mut SlotForce,
+    sc: &mut SlotContact,
 ) {
     let d = p.pos[j] - p.pos[i];
     let (ri, rj) = (p.radius[i], p.radius[j]);
     let rs = ri + rj;
     let dist2 = d.norm_squared();
     if dist2 >= rs * rs {
-        clear(h, out);
+        clear(h, f, sc);
         return;
     }
     let dist = dist2.sqrt();
@@ -90,10 +93,12 @@ fn pair_force(
         .pair(p.material[i], p.material[j])
         .evaluate(&kin, dt, h);
     let nxt = n.cross(&c.tangential);
-    *out = SlotForce {
+    *f = SlotForce {
         force: c.force,
         torque_1: nxt * li + c.rolling_moment,
         torque_2: nxt * lj - c.rolling_moment,
+    };
+    *sc = SlotContact {
         overlap,
         normal: c.normal,
         tangential_sq: c.tangential.norm_squared(),
@@ -114,9 +119,10 @@ pub fn wall_forces(
     nb.wall_history
         .par_iter_mut()
         .zip(nb.wall_force.par_iter_mut())
+        .zip(nb.wall_contact.par_iter_mut())
         .enumerate()
         .with_min_len(super::grain(p.len(), 4 * nb.wp.len(), MIN_LEN / 4))
-        .for_each(|(s, (h, out))| {
+        .for_each(|(s, ((h, f), sc))| {
             let (i, w) = (wp[s] as usize, ww[s]);
             let wall = &walls.walls[w as usize];
             let x = p.pos[i];
@@ -126,7 +132,7 @@ pub fn wall_forces(
                 .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
             let hit = disp.contact(&pos12, wall.shape.as_ref(), &Ball::new(r), 0.0);
             let Ok(Some(contact)) = hit else {
-                clear(h, out);
+                clear(h, f, sc);
                 return;
             };
             let covered = || {
@@ -139,7 +145,7 @@ pub fn wall_forces(
                     .any(|a| walls.get(*a).covers(&pw, &nw, SEAM_TOLERANCE, a.0 < w))
             };
             if contact.dist >= 0.0 || (nb_seam.get(s).copied().unwrap_or(true) && covered()) {
-                clear(h, out);
+                clear(h, f, sc);
                 return;
             }
             // normal from the particle (body 1) towards the wall (body 2), in the world frame
@@ -159,11 +165,13 @@ pub fn wall_forces(
             };
             let c = inter.with_wall(w, p.material[i]).evaluate(&kin, dt, h);
             let nxt = n.cross(&c.tangential);
-            *out = SlotForce {
+            *f = SlotForce {
                 force: c.force,
                 torque_1: nxt * l + c.rolling_moment,
                 // moment on the wall about its origin
                 torque_2: (cp - wall.origin()).cross(&(-c.force)) - c.rolling_moment,
+            };
+            *sc = SlotContact {
                 overlap,
                 normal: c.normal,
                 tangential_sq: c.tangential.norm_squared(),
@@ -225,13 +233,13 @@ pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours) {
         w.normal_sum = 0.0;
         w.contacts = 0;
     }
-    for (s, o) in nb.wall_force.iter().enumerate() {
-        if o.overlap > 0.0 {
+    for (s, (o, c)) in nb.wall_force.iter().zip(&nb.wall_contact).enumerate() {
+        if c.overlap > 0.0 {
             let w = &mut walls.walls[nb.ww[s] as usize];
             w.force -= o.force;
             w.moment += o.torque_2;
-            w.stiffness += o.stiffness;
-            w.normal_sum += o.normal;
+            w.stiffness += c.stiffness;
+            w.normal_sum += c.normal;
             w.contacts += 1;
         }
     }

@@ -19,7 +19,9 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query::QueryDispatcher;
 use parry3d_f64::shape::Ball;
 
-/// What one contact slot produced at the last force stage.
+/// What one contact slot exerts, as the last force stage left it: the only part of a slot the
+/// gather reads, kept apart from [`SlotContact`] so that the gather's scattered reads (a
+/// particle's slots as second body lie all over the list) fetch 72 bytes a slot, not 104.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SlotForce {
     /// Force on the first body (particle i) (N).
@@ -28,17 +30,22 @@ pub struct SlotForce {
     pub torque_1: Vec3,
     /// Moment on the second body (particle j; for a wall, about the wall origin) (N m).
     pub torque_2: Vec3,
+}
+
+/// How one contact slot touched at the last force stage.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct SlotContact {
     /// Overlap (m); 0 when the slot is not in contact.
     pub overlap: f64,
     /// Normal force magnitude (N).
     pub normal: f64,
-    /// Squared tangential force magnitude (N^2); see [`SlotForce::tangential`].
+    /// Squared tangential force magnitude (N^2); see [`SlotContact::tangential`].
     pub tangential_sq: f64,
     /// Normal tangent stiffness (N/m).
     pub stiffness: f64,
 }
 
-impl SlotForce {
+impl SlotContact {
     /// Tangential force magnitude (N).
     pub fn tangential(&self) -> f64 {
         self.tangential_sq.sqrt()
@@ -56,8 +63,10 @@ pub struct Neighbours {
     pub pj: Vec<u32>,
     /// History of each pair slot.
     pub pair_history: Vec<History>,
-    /// Output of each pair slot.
+    /// Force and moments of each pair slot.
     pub pair_force: Vec<SlotForce>,
+    /// Contact state of each pair slot.
+    pub pair_contact: Vec<SlotContact>,
     /// `i_start[p]..i_start[p+1]`: pair slots whose first particle is p.
     pub i_start: Vec<u32>,
     /// Pair slots ordered by second particle, ascending slot within a particle.
@@ -70,8 +79,10 @@ pub struct Neighbours {
     pub ww: Vec<u16>,
     /// History of each wall slot.
     pub wall_history: Vec<History>,
-    /// Output of each wall slot.
+    /// Force and moments of each wall slot.
     pub wall_force: Vec<SlotForce>,
+    /// Contact state of each wall slot.
+    pub wall_contact: Vec<SlotContact>,
     /// `w_start[p]..w_start[p+1]`: wall slots of particle p.
     pub w_start: Vec<u32>,
     /// Whether a wall slot's particle was, at the last build, within its radius plus the skin
@@ -111,6 +122,7 @@ impl Neighbours {
             pj,
             pair_history,
             pair_force,
+            pair_contact,
             i_start,
             j_slots,
             j_start,
@@ -118,6 +130,7 @@ impl Neighbours {
             ww,
             wall_history,
             wall_force,
+            wall_contact,
             w_start,
             wall_seam,
             ref_pos,
@@ -127,8 +140,14 @@ impl Neighbours {
         } = self;
         ListBytes {
             per_particle: b(ref_pos) + b(ref_radius) + b(i_start) + b(j_start) + b(w_start),
-            pairs: b(pi) + b(pj) + b(j_slots) + b(pair_history) + b(pair_force),
-            walls: b(wp) + b(ww) + b(wall_history) + b(wall_force) + b(wall_seam) + b(ref_walls),
+            pairs: b(pi) + b(pj) + b(j_slots) + b(pair_history) + b(pair_force) + b(pair_contact),
+            walls: b(wp)
+                + b(ww)
+                + b(wall_history)
+                + b(wall_force)
+                + b(wall_contact)
+                + b(wall_seam)
+                + b(ref_walls),
         }
     }
 
@@ -228,17 +247,12 @@ impl Neighbours {
     }
 
     fn merge_pairs(&mut self, pairs: &[(u32, u32)], n: usize) {
-        let (hist, out) = carry_over(
-            |k| (self.pi[k], self.pj[k]),
-            self.pi.len(),
-            pairs,
-            &self.pair_history,
-            &self.pair_force,
-        );
+        let from = carried(|k| (self.pi[k], self.pj[k]), self.pi.len(), pairs);
         self.pi = pairs.iter().map(|p| p.0).collect();
         self.pj = pairs.iter().map(|p| p.1).collect();
-        self.pair_history = hist;
-        self.pair_force = out;
+        self.pair_history = carry(&from, &self.pair_history);
+        self.pair_force = carry(&from, &self.pair_force);
+        self.pair_contact = carry(&from, &self.pair_contact);
         self.i_start = starts(&self.pi, n);
         // slots grouped by second particle, ascending slot index inside each group
         let mut count = vec![0u32; n + 1];
@@ -257,17 +271,12 @@ impl Neighbours {
     }
 
     fn merge_walls(&mut self, pairs: &[(u32, u16)], n: usize) {
-        let (hist, out) = carry_over(
-            |k| (self.wp[k], self.ww[k]),
-            self.wp.len(),
-            pairs,
-            &self.wall_history,
-            &self.wall_force,
-        );
+        let from = carried(|k| (self.wp[k], self.ww[k]), self.wp.len(), pairs);
         self.wp = pairs.iter().map(|p| p.0).collect();
         self.ww = pairs.iter().map(|p| p.1).collect();
-        self.wall_history = hist;
-        self.wall_force = out;
+        self.wall_history = carry(&from, &self.wall_history);
+        self.wall_force = carry(&from, &self.wall_force);
+        self.wall_contact = carry(&from, &self.wall_contact);
         self.w_start = starts(&self.wp, n);
     }
 
@@ -287,31 +296,29 @@ impl Neighbours {
     }
 }
 
-/// History and last output of each new slot: taken from the old slot with the same key (both
-/// key lists sorted), or empty for a new pair.
-fn carry_over<K: Ord + Copy>(
+/// For each new slot, the old slot with the same key (both key lists sorted), or none for a
+/// new pair: its history and last output go with it.
+fn carried<K: Ord + Copy>(
     old_key: impl Fn(usize) -> K,
     old_len: usize,
     keys: &[K],
-    history: &[History],
-    output: &[SlotForce],
-) -> (Vec<History>, Vec<SlotForce>) {
-    let mut hist = Vec::with_capacity(keys.len());
-    let mut out = Vec::with_capacity(keys.len());
+) -> Vec<Option<usize>> {
     let mut k = 0;
-    for &key in keys {
-        while k < old_len && old_key(k) < key {
-            k += 1;
-        }
-        if k < old_len && old_key(k) == key {
-            hist.push(history[k]);
-            out.push(output[k]);
-        } else {
-            hist.push(History::default());
-            out.push(SlotForce::default());
-        }
-    }
-    (hist, out)
+    keys.iter()
+        .map(|&key| {
+            while k < old_len && old_key(k) < key {
+                k += 1;
+            }
+            (k < old_len && old_key(k) == key).then_some(k)
+        })
+        .collect()
+}
+
+/// One per-slot array carried into the new slots ([`carried`]); new pairs start empty.
+fn carry<T: Copy + Default>(from: &[Option<usize>], old: &[T]) -> Vec<T> {
+    from.iter()
+        .map(|k| k.map_or_else(T::default, |k| old[k]))
+        .collect()
 }
 
 /// CSR starts of a sorted key list over `n` keys.

@@ -301,14 +301,14 @@ impl Engine {
             step: world.steps,
             time: world.time,
         };
-        for (k, o) in nb.pair_force.iter().enumerate() {
+        for (k, o) in nb.pair_contact.iter().enumerate() {
             let (i, j) = (nb.pi[k] as usize, nb.pj[k] as usize);
             let r = p.radius[i].min(p.radius[j]);
             if o.overlap > g.max_overlap_fraction * r {
                 return Err(over(i, format!("particle {j}"), o.overlap, r));
             }
         }
-        for (k, o) in nb.wall_force.iter().enumerate() {
+        for (k, o) in nb.wall_contact.iter().enumerate() {
             let i = nb.wp[k] as usize;
             if o.overlap > g.max_overlap_fraction * p.radius[i] {
                 let name = &world.walls.walls[nb.ww[k] as usize].name;
@@ -336,7 +336,7 @@ impl Engine {
     /// Overlapping particle pairs at the last force stage.
     pub fn contact_count(&self) -> usize {
         self.neighbours
-            .pair_force
+            .pair_contact
             .iter()
             .filter(|o| o.overlap > 0.0)
             .count()

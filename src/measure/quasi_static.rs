@@ -36,7 +36,7 @@ pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
         .sum::<f64>()
         / p.len() as f64;
     let (mut sum, mut n) = (0.0, 0usize);
-    for o in nb.pair_force.iter().chain(nb.wall_force.iter()) {
+    for o in nb.pair_contact.iter().chain(nb.wall_contact.iter()) {
         if o.overlap > 0.0 {
             sum += o.normal;
             n += 1;
@@ -51,7 +51,7 @@ pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
 /// Mean coordination number 2 N_c / N_p over sphere-sphere contacts.
 pub fn coordination(world: &World, nb: &Neighbours) -> f64 {
     let n = world.particles.len().max(1) as f64;
-    2.0 * nb.pair_force.iter().filter(|o| o.overlap > 0.0).count() as f64 / n
+    2.0 * nb.pair_contact.iter().filter(|o| o.overlap > 0.0).count() as f64 / n
 }
 
 /// Inertial number I = gamma_dot d sqrt(rho / p).

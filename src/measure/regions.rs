@@ -89,8 +89,8 @@ pub struct Contact {
 pub fn contacts(world: &World, nb: &Neighbours) -> Vec<Contact> {
     let p = &world.particles;
     let mut out = Vec::new();
-    for (k, o) in nb.pair_force.iter().enumerate() {
-        if o.overlap <= 0.0 {
+    for (k, (o, c)) in nb.pair_force.iter().zip(&nb.pair_contact).enumerate() {
+        if c.overlap <= 0.0 {
             continue;
         }
         let (i, j) = (nb.pi[k] as usize, nb.pj[k] as usize);
@@ -100,23 +100,23 @@ pub fn contacts(world: &World, nb: &Neighbours) -> Vec<Contact> {
         out.push(Contact {
             i,
             j: Some(j),
-            point: p.pos[i] + n * (p.radius[i] - 0.5 * o.overlap),
+            point: p.pos[i] + n * (p.radius[i] - 0.5 * c.overlap),
             normal: n,
             branch: l,
             force: o.force,
-            normal_force: o.normal,
+            normal_force: c.normal,
             overlap_volume: lens_volume(p.radius[i], p.radius[j], d),
         });
     }
-    for (k, o) in nb.wall_force.iter().enumerate() {
-        if o.overlap <= 0.0 {
+    for (k, (o, c)) in nb.wall_force.iter().zip(&nb.wall_contact).enumerate() {
+        if c.overlap <= 0.0 {
             continue;
         }
         let i = nb.wp[k] as usize;
         let Some(n) = super::stress::wall_normal(world, i, nb.ww[k]) else {
             continue;
         };
-        let l = n * (p.radius[i] - 0.5 * o.overlap);
+        let l = n * (p.radius[i] - 0.5 * c.overlap);
         out.push(Contact {
             i,
             j: None,
@@ -124,8 +124,8 @@ pub fn contacts(world: &World, nb: &Neighbours) -> Vec<Contact> {
             normal: n,
             branch: l,
             force: o.force,
-            normal_force: o.normal,
-            overlap_volume: cap_volume(p.radius[i], o.overlap),
+            normal_force: c.normal,
+            overlap_volume: cap_volume(p.radius[i], c.overlap),
         });
     }
     out

@@ -113,7 +113,7 @@ fn snapshot(
         ])?;
     }
     let nb = &engine.neighbours;
-    for (s, o) in nb.pair_force.iter().enumerate() {
+    for (s, o) in nb.pair_contact.iter().enumerate() {
         if o.overlap > 0.0 {
             contacts.row([
                 t.clone(),
@@ -125,7 +125,7 @@ fn snapshot(
             ])?;
         }
     }
-    for (s, o) in nb.wall_force.iter().enumerate() {
+    for (s, o) in nb.wall_contact.iter().enumerate() {
         if o.overlap > 0.0 {
             contacts.row([
                 t.clone(),

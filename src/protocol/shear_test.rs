@@ -1459,8 +1459,9 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
 }
 
 /// Format version of checkpoint files; a file of another version is refused. Bump it with
-/// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows).
-pub const CHECKPOINT_FORMAT: u32 = 3;
+/// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows; 4:
+/// a slot's force and its contact state are kept apart).
+pub const CHECKPOINT_FORMAT: u32 = 4;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).

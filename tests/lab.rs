@@ -374,6 +374,32 @@ fn a_users_effect_is_found_once_registered() {
     );
 }
 
+/// The hidden-effect tests' laboratory: `scenario` run on packing `seed`, logged at 200 points
+/// with 1.5 % noise into `out`, and read back.
+fn lab_data(
+    scenario: sheardem::scenario::shear::ShearScenario,
+    dir: &std::path::Path,
+    seed: u64,
+    out: &std::path::Path,
+) -> Measured {
+    use sheardem::lab::synth;
+    let logger = synth::Logger {
+        seed,
+        noise: 0.015,
+        points: 200,
+    };
+    synth::synthesize(
+        scenario,
+        dir,
+        &sheardem::effects::builtin(),
+        logger,
+        out,
+        sheardem::protocol::progress::Progress::silent(),
+    )
+    .unwrap();
+    sheardem::lab::measured::read(out).unwrap()
+}
+
 /// One hidden effect of the suite: catalogue name, parameter (empty for a switch) and the
 /// range its value is drawn from (inside the catalogue's).
 struct Hidden {
@@ -393,8 +419,7 @@ struct Hidden {
 fn hidden_effects_are_ranked_first_and_recovered() {
     use rand::{Rng, SeedableRng};
     use rayon::prelude::*;
-    use sheardem::effects;
-    use sheardem::lab::{calibrate, diagnose, probe::Study, synth};
+    use sheardem::lab::{calibrate, diagnose, probe::Study};
     use sheardem::protocol::progress::Progress;
     use sheardem::scenario::{self, Scenario};
     let t = tmp();
@@ -453,24 +478,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let data: Vec<_> = sets
         .par_iter()
         .enumerate()
-        .map(|(i, s)| {
-            let out = t.path().join(format!("lab-{i}.csv"));
-            let logger = synth::Logger {
-                seed,
-                noise: 0.015,
-                points: 200,
-            };
-            synth::synthesize(
-                load(s),
-                &dir,
-                &effects::builtin(),
-                logger,
-                &out,
-                Progress::silent(),
-            )
-            .unwrap();
-            sheardem::lab::measured::read(&out).unwrap()
-        })
+        .map(|(i, s)| lab_data(load(s), &dir, seed, &t.path().join(format!("lab-{i}.csv"))))
         .collect();
     let base = Study::new(
         load(&[]),
@@ -535,4 +543,66 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let table = table.join("\n");
     eprintln!("{table}");
     assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
+}
+
+/// The sixth effect, on the host where its signature stands out (run by hand: 10 minutes on
+/// two cores, over the CI budget): the seed's friction schedule hidden in measurements of the
+/// wide, smooth lab box (another packing, 1.5 % noise) must be ranked first, and switching it
+/// on must cut the error at least 3 x to within 1.5 x of the floor. On the 400-sphere box the
+/// same data come second behind rolling resistance and the true model cuts the error 2.2 x:
+/// that box's packing scatter is as large as the signature.
+/// `cargo test --release --test main -- --ignored the_friction_schedule`
+#[test]
+#[ignore = "10 minutes on two cores; run by hand"]
+fn the_friction_schedule_is_found_in_the_wide_box() {
+    use sheardem::lab::{calibrate, diagnose, probe::Study};
+    use sheardem::protocol::progress::Progress;
+    use sheardem::scenario::{self, Scenario};
+    let t = tmp();
+    let path = root().join("scenarios/quick/shear_box/lab-box-wide.toml");
+    let dir = path.parent().unwrap().to_path_buf();
+    let load = |set: &[&str]| {
+        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        match scenario::load(&path, &set).unwrap() {
+            Scenario::Shear(s) => *s,
+            _ => unreachable!(),
+        }
+    };
+    let data = lab_data(
+        load(&["effects.friction_schedule.enabled=true"]),
+        &dir,
+        load(&[]).seed + 1000,
+        &t.path().join("lab.csv"),
+    );
+    let s = Study::new(
+        load(&[]),
+        &dir,
+        data,
+        &t.path().join("study"),
+        None,
+        &mut Progress::silent(),
+    )
+    .unwrap();
+    let d = diagnose::diagnose(&s).unwrap();
+    let shares: Vec<String> = d
+        .ranking
+        .iter()
+        .map(|r| format!("{} {:.3}", r.effect, r.explained))
+        .collect();
+    eprintln!(
+        "baseline {:.4}, scatter {:.4}: {shares:?}",
+        d.baseline_error, d.scatter
+    );
+    assert_eq!(d.ranking[0].effect, "friction_schedule", "{shares:?}");
+    let c = calibrate::calibrate(&s, "friction_schedule", None, 6, |_| {}).unwrap();
+    let floor = s
+        .score(Some("friction_schedule"), &Default::default(), "floor")
+        .unwrap()
+        .error;
+    eprintln!(
+        "error {:.4} -> {:.4}, floor {floor:.4}",
+        c.error_before, c.error_after
+    );
+    assert!(c.error_before >= 3.0 * c.error_after, "{c:?}");
+    assert!(c.error_after <= 1.5 * floor, "floor {floor}");
 }

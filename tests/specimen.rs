@@ -150,3 +150,22 @@ fn every_contract_scenario_loads_with_the_seeds_counts() {
         }
     }
 }
+
+/// The shear boxes of the lab workflow load, build and draw their sphere counts: the small
+/// box of the test suite and the wide one with a quarter of its packing scatter.
+#[test]
+fn the_lab_boxes_load_with_their_counts() {
+    use sheardem::scenario::{parse, Scenario};
+    for (name, count, width) in [("lab-box", 400, 0.085), ("lab-box-wide", 1600, 0.17)] {
+        let path = root().join(format!("scenarios/quick/shear_box/{name}.toml"));
+        let text = std::fs::read_to_string(&path).unwrap();
+        let Scenario::Shear(s) = parse(&text, &path, &[]).unwrap() else {
+            panic!("{name} is not a shear scenario");
+        };
+        s.build_device().unwrap();
+        let grains = s.specimen.grains(path.parent().unwrap(), s.seed).unwrap();
+        assert_eq!(grains.len(), count, "{name}");
+        let box_ = s.device.shear_box.as_ref().expect("a shear box");
+        assert!((box_.width_m - width).abs() < 1e-12, "{name}");
+    }
+}

@@ -86,25 +86,7 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         "shear.target_strain_pct=0.2",
     ]);
     let ck = dir.join("checkpoints/consolidated.ckpt");
-    // an override that makes another specimen than the one it was written for (shear
-    // settings may change: they are not part of the consolidated state)
-    let o = sheardem(&[
-        "run",
-        SCENARIO,
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--resume",
-        "--set",
-        "consolidation.sigma_v_kpa=150",
-    ]);
-    assert!(!o.status.success());
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("another scenario"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    let resume = || {
+    let resume = |set: &str| {
         sheardem(&[
             "run",
             SCENARIO,
@@ -113,9 +95,18 @@ fn damaged_or_foreign_checkpoints_are_refused() {
             "--quiet",
             "--resume",
             "--set",
-            "shear.target_strain_pct=0.2",
+            set,
         ])
     };
+    // an override that makes another specimen than the one it was written for (shear
+    // settings may change: they are not part of the consolidated state)
+    let o = resume("consolidation.sigma_v_kpa=150");
+    assert!(!o.status.success());
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("another scenario"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let original = std::fs::read(&ck).unwrap();
     // of an older format, whose layout after the head differs: refused for its format
     // (bincode: the magic string's u64 length and 19 bytes, then the u32 format)
@@ -125,7 +116,7 @@ fn damaged_or_foreign_checkpoints_are_refused() {
     old.extend_from_slice(&2u32.to_le_bytes());
     old.extend_from_slice(&[0u8; 16]);
     std::fs::write(&ck, &old).unwrap();
-    let o = resume();
+    let o = resume("shear.target_strain_pct=0.2");
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
@@ -140,16 +131,7 @@ fn damaged_or_foreign_checkpoints_are_refused() {
     let mut bytes = std::fs::read(&ck).unwrap();
     bytes.truncate(bytes.len() / 2);
     std::fs::write(&ck, bytes).unwrap();
-    let o = sheardem(&[
-        "run",
-        SCENARIO,
-        "--out",
-        dir.to_str().unwrap(),
-        "--quiet",
-        "--resume",
-        "--set",
-        "shear.target_strain_pct=0.2",
-    ]);
+    let o = resume("shear.target_strain_pct=0.2");
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -1492,7 +1492,6 @@ struct BodyState {
     displacement: Vec3,
 }
 
-/// Everything a consolidated specimen needs beyond what its scenario rebuilds.
 /// The first fields of every checkpoint, whatever its format.
 #[derive(serde::Deserialize)]
 struct CheckpointHead {
@@ -1500,6 +1499,7 @@ struct CheckpointHead {
     format: u32,
 }
 
+/// Everything a consolidated specimen needs beyond what its scenario rebuilds.
 #[derive(serde::Serialize, serde::Deserialize)]
 struct Checkpoint {
     /// [`CheckpointHead`]'s two fields come first.

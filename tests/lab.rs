@@ -545,12 +545,13 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
 }
 
-/// The sixth effect, on the host where its signature stands out (run by hand: 10 minutes on
-/// two cores, over the CI budget): the seed's friction schedule hidden in measurements of the
-/// wide, smooth lab box (another packing, 1.5 % noise) must be ranked first, and switching it
-/// on must cut the error at least 3 x to within 1.5 x of the floor. On the 400-sphere box the
-/// same data come second behind rolling resistance and the true model cuts the error 2.2 x:
-/// that box's packing scatter is as large as the signature.
+/// The sixth effect, on the host where its signature stands out: the seed's friction schedule
+/// hidden in measurements of the wide, smooth lab box (another packing, 1.5 % noise) must be
+/// ranked first, and switching it on must cut the error at least 3 x to within 1.5 x of the
+/// floor. On the 400-sphere box the same data come second behind rolling resistance and the
+/// true model cuts the error 2.2 x: that box's packing scatter is as large as the signature.
+/// Run by hand: a diagnosis of the wide box is about 9 minutes on two cores, and inside the CI
+/// suite, beside the other tests, it took the tests from 15 to 27.5 minutes.
 /// `cargo test --release --test main -- --ignored the_friction_schedule`
 #[test]
 #[ignore = "10 minutes on two cores; run by hand"]
@@ -568,21 +569,32 @@ fn the_friction_schedule_is_found_in_the_wide_box() {
             _ => unreachable!(),
         }
     };
-    let data = lab_data(
-        load(&["effects.friction_schedule.enabled=true"]),
-        &dir,
-        load(&[]).seed + 1000,
-        &t.path().join("lab.csv"),
+    // the laboratory's specimen and the model's, prepared side by side
+    let (data, s) = rayon::join(
+        || {
+            lab_data(
+                load(&["effects.friction_schedule.enabled=true"]),
+                &dir,
+                load(&[]).seed + 1000,
+                &t.path().join("lab.csv"),
+            )
+        },
+        || {
+            Study::new(
+                load(&[]),
+                &dir,
+                Measured {
+                    samples: Vec::new(),
+                    meta: Metadata::default(),
+                },
+                &t.path().join("study"),
+                None,
+                &mut Progress::silent(),
+            )
+            .unwrap()
+        },
     );
-    let s = Study::new(
-        load(&[]),
-        &dir,
-        data,
-        &t.path().join("study"),
-        None,
-        &mut Progress::silent(),
-    )
-    .unwrap();
+    let s = s.with_measured(data, &t.path().join("probes")).unwrap();
     let d = diagnose::diagnose(&s).unwrap();
     let shares: Vec<String> = d
         .ranking

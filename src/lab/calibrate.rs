@@ -8,7 +8,6 @@
 //! appears in the history with its error.
 use super::probe::Study;
 use anyhow::{bail, Result};
-use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -79,14 +78,15 @@ pub fn calibrate(
                 m
             })
             .collect();
-        let scored: Vec<Result<f64>> = params
-            .par_iter()
-            .enumerate()
-            .map(|(i, m)| {
+        let numbered: Vec<(usize, &BTreeMap<String, f64>)> = params.iter().enumerate().collect();
+        let scored: Vec<Result<f64>> = super::probe::run_all(
+            &numbered,
+            |_| 0,
+            |(i, m)| {
                 let tag = format!("calibrate-{:02}", n0 + i);
                 study.score(Some(effect), m, &tag).map(|s| s.error)
-            })
-            .collect();
+            },
+        );
         let mut out = Vec::new();
         for (m, e) in params.into_iter().zip(scored) {
             let it = Iteration {

@@ -12,7 +12,6 @@
 use super::probe::{Scored, Study};
 use crate::effects::EffectInfo;
 use anyhow::Result;
-use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -121,14 +120,23 @@ const SCATTER_SEEDS: [u64; 2] = [7919, 15838];
 /// How many of the best parametric candidates get one more run at their estimate.
 const REFINED: usize = 3;
 
+/// Run the jobs in parallel, the ones that prepare a specimen of their own (another packing,
+/// an effect that acts from the preparation on) before the ones that shear the study's.
 fn run_jobs(study: &Study, jobs: &[Job]) -> Vec<Result<Scored>> {
-    jobs.par_iter()
-        .map(|j| match j {
+    let prepares = |j: &Job| match j {
+        Job::AsIs => false,
+        Job::Packing(_) => true,
+        Job::Probe(e, ..) => study.catalogue.info(e).is_some_and(|i| !i.shear_only),
+    };
+    super::probe::run_all(
+        jobs,
+        |j| prepares(j) as u32,
+        |j| match j {
             Job::AsIs => study.score(None, &BTreeMap::new(), "baseline"),
             Job::Packing(seed) => study.score_packing(*seed, &format!("packing-{seed}")),
             Job::Probe(e, p, tag) => study.score(Some(e), p, tag),
-        })
-        .collect()
+        },
+    )
 }
 
 /// Run more probes of effects already probed, adding them to their runs.

@@ -11,6 +11,7 @@ use crate::scenario::shear::ShearScenario;
 use anyhow::{Context, Result};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// What every probe of one study shares.
@@ -258,5 +259,81 @@ impl Study {
             meta: self.measured.meta.clone(),
         };
         compare(&as_measured(a), &as_measured(b)).error
+    }
+}
+
+/// Run `f` on every item, the runs spread over as many workers as rayon has threads, each
+/// worker taking the next run when its last one ends, the costliest first (`cost`, larger
+/// first; equal costs in the items' order). Each run has a one-thread pool of its own: a run's
+/// engine never waits on another run's steps, and no worker is left with a long run at the
+/// end while the others are idle, which is where nesting the runs in one rayon pool loses its
+/// time. The results come back in the items' order, and each run's numbers are the same bits
+/// as on any other number of threads.
+pub fn run_all<T: Sync, R: Send>(
+    items: &[T],
+    cost: impl Fn(&T) -> u32,
+    f: impl Fn(&T) -> R + Sync,
+) -> Vec<R> {
+    let workers = rayon::current_num_threads().min(items.len());
+    if workers <= 1 {
+        return items.iter().map(f).collect();
+    }
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(cost(&items[i])));
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
+    std::thread::scope(|scope| {
+        for _ in 0..workers {
+            scope.spawn(|| {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(1)
+                    .build()
+                    .expect("a one-thread pool");
+                loop {
+                    let k = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&i) = order.get(k) else { break };
+                    let r = pool.install(|| f(&items[i]));
+                    *slots[i].lock().unwrap() = Some(r);
+                }
+            });
+        }
+    });
+    slots
+        .into_iter()
+        .map(|m| m.into_inner().unwrap().expect("every item was run"))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::run_all;
+
+    #[test]
+    fn run_all_runs_each_item_once_and_returns_them_in_order() {
+        let items: Vec<u32> = (0..40).collect();
+        let ran = std::sync::Mutex::new(Vec::new());
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .build()
+            .unwrap();
+        let out = pool.install(|| {
+            run_all(
+                &items,
+                |x| x % 3,
+                |x| {
+                    ran.lock().unwrap().push(*x);
+                    // each run has a pool of one thread
+                    (x * x, rayon::current_num_threads())
+                },
+            )
+        });
+        let squares: Vec<u32> = out.iter().map(|o| o.0).collect();
+        assert_eq!(squares, items.iter().map(|x| x * x).collect::<Vec<_>>());
+        assert!(out.iter().all(|o| o.1 == 1));
+        let mut ran = ran.into_inner().unwrap();
+        // the costliest (x % 3 == 2) are taken first, by two workers
+        assert!(ran[..2].iter().all(|x| x % 3 == 2), "{ran:?}");
+        ran.sort();
+        assert_eq!(ran, items);
     }
 }

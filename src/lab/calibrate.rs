@@ -78,11 +78,10 @@ pub fn calibrate(
                 m
             })
             .collect();
-        let numbered: Vec<(usize, &BTreeMap<String, f64>)> = params.iter().enumerate().collect();
         let scored: Vec<Result<f64>> = super::probe::run_all(
-            &numbered,
+            &params,
             |_| 0,
-            |(i, m)| {
+            |i, m| {
                 let tag = format!("calibrate-{:02}", n0 + i);
                 study.score(Some(effect), m, &tag).map(|s| s.error)
             },

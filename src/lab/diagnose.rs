@@ -131,7 +131,7 @@ fn run_jobs(study: &Study, jobs: &[Job]) -> Vec<Result<Scored>> {
     super::probe::run_all(
         jobs,
         |j| prepares(j) as u32,
-        |j| match j {
+        |_, j| match j {
             Job::AsIs => study.score(None, &BTreeMap::new(), "baseline"),
             Job::Packing(seed) => study.score_packing(*seed, &format!("packing-{seed}")),
             Job::Probe(e, p, tag) => study.score(Some(e), p, tag),

@@ -262,21 +262,20 @@ impl Study {
     }
 }
 
-/// Run `f` on every item, the runs spread over as many workers as rayon has threads, each
-/// worker taking the next run when its last one ends, the costliest first (`cost`, larger
-/// first; equal costs in the items' order). Each run has a one-thread pool of its own: a run's
-/// engine never waits on another run's steps, and no worker is left with a long run at the
-/// end while the others are idle, which is where nesting the runs in one rayon pool loses its
-/// time. The results come back in the items' order, and each run's numbers are the same bits
-/// as on any other number of threads.
+/// Run `f(index, item)` on every item, spread over as many workers as rayon has threads: each
+/// worker takes the next item when its last run ends, the costliest first (`cost`, larger
+/// first; equal costs in the items' order), and runs it on a one-thread pool of its own, so
+/// that no run's engine waits on another's steps and no long run is left for the end. The
+/// results come back in the items' order; each run's numbers are the same bits as on any
+/// number of threads.
 pub fn run_all<T: Sync, R: Send>(
     items: &[T],
     cost: impl Fn(&T) -> u32,
-    f: impl Fn(&T) -> R + Sync,
+    f: impl Fn(usize, &T) -> R + Sync,
 ) -> Vec<R> {
     let workers = rayon::current_num_threads().min(items.len());
     if workers <= 1 {
-        return items.iter().map(f).collect();
+        return items.iter().enumerate().map(|(i, x)| f(i, x)).collect();
     }
     let mut order: Vec<usize> = (0..items.len()).collect();
     order.sort_by_key(|&i| std::cmp::Reverse(cost(&items[i])));
@@ -292,7 +291,7 @@ pub fn run_all<T: Sync, R: Send>(
                 loop {
                     let k = next.fetch_add(1, Ordering::Relaxed);
                     let Some(&i) = order.get(k) else { break };
-                    let r = pool.install(|| f(&items[i]));
+                    let r = pool.install(|| f(i, &items[i]));
                     *slots[i].lock().unwrap() = Some(r);
                 }
             });
@@ -320,10 +319,10 @@ mod tests {
             run_all(
                 &items,
                 |x| x % 3,
-                |x| {
+                |i, x| {
                     ran.lock().unwrap().push(*x);
                     // each run has a pool of one thread
-                    (x * x, rayon::current_num_threads())
+                    (i as u32 * x, rayon::current_num_threads())
                 },
             )
         });

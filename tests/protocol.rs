@@ -405,3 +405,44 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
         "{warnings}"
     );
 }
+
+/// Strong contact dashpots (viscous_damping beta 0.1) on the lab box: a consolidation servo
+/// on PFC's scale, the springs only, overshoots every step (the dashpots add c / (k dt), about
+/// three times the springs, to its loop gain) and runs every increment to its step budget
+/// short of the target; one whose scale counts the dashpots consolidates to sigma'_v0.
+#[test]
+fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
+    let run = |servo: &'static str| {
+        move || {
+            let r = quick(
+                "shear_box/lab-box",
+                &[
+                    "--set",
+                    "effects.viscous_damping.beta=0.1",
+                    "--set",
+                    "shear.target_strain_pct=0.05",
+                    "--set",
+                    servo,
+                ],
+            );
+            (
+                r.summary["sigma_v0_kpa"].as_f64().unwrap(),
+                r.summary["steps"].as_u64().unwrap(),
+                r.summary["warnings"].to_string(),
+            )
+        }
+    };
+    let (counted, springs) = std::thread::scope(|s| {
+        let a = s.spawn(run("consolidation.servo_dashpots=true"));
+        let b = s.spawn(run("consolidation.servo_dashpots=false"));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    assert!((counted.0 / 200.0 - 1.0).abs() < 0.02, "{counted:?}");
+    assert!(
+        !counted.2.contains("consolidation increment"),
+        "{counted:?}"
+    );
+    assert!(springs.0 < 0.95 * 200.0, "{springs:?}");
+    assert!(springs.2.contains("after 100000 steps"), "{springs:?}");
+    assert!(2 * counted.1 < springs.1, "{counted:?} {springs:?}");
+}

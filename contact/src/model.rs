@@ -60,7 +60,7 @@ impl ContactModel {
     #[inline(always)]
     pub fn evaluate(&self, kin: &Kinematics, dt: f64, history: &mut History) -> ContactForce {
         let nr = self.normal.response(kin.overlap, kin.radius_eff);
-        let gn = Dashpot::coefficient(self.damping.normal_ratio, kin.mass_eff, nr.stiffness);
+        let gn = self.normal_damping(kin.mass_eff, nr.stiffness);
         let mut normal = nr.force + gn * kin.approach_speed();
         if self.no_tension && normal < 0.0 {
             normal = 0.0;
@@ -81,6 +81,14 @@ impl ContactModel {
             stiffness: nr.stiffness,
             sliding,
         }
+    }
+
+    /// Coefficient of the normal dashpot (N s/m) for a contact of effective mass `mass_eff`
+    /// whose normal tangent stiffness is `stiffness`: the instant force per unit approach
+    /// speed, e.g. for a servo that must count what its own motion adds at once.
+    #[inline(always)]
+    pub fn normal_damping(&self, mass_eff: f64, stiffness: f64) -> f64 {
+        Dashpot::coefficient(self.damping.normal_ratio, mass_eff, stiffness)
     }
 
     /// The tangential law's friction coefficient.

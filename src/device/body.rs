@@ -43,6 +43,8 @@ pub struct Body {
     pub moment: Vec3,
     /// Summed normal stiffness of the body's contacts (N/m).
     pub stiffness: f64,
+    /// Summed normal dashpot coefficient of the body's contacts (N s/m).
+    pub damping: f64,
     /// Velocity (m/s).
     pub velocity: Vec3,
     /// Displacement since the body was made (m).
@@ -83,6 +85,7 @@ impl Bodies {
             force: Vec3::zeros(),
             moment: Vec3::zeros(),
             stiffness: 0.0,
+            damping: 0.0,
             velocity: Vec3::zeros(),
             displacement: Vec3::zeros(),
             handle,
@@ -121,11 +124,13 @@ impl Bodies {
             b.force = Vec3::zeros();
             b.moment = Vec3::zeros();
             b.stiffness = 0.0;
+            b.damping = 0.0;
             for w in &b.walls {
                 let wall = world.walls.get(*w);
                 b.force += wall.force;
                 b.moment += wall.moment;
                 b.stiffness += wall.stiffness;
+                b.damping += wall.damping;
             }
         }
     }
@@ -143,7 +148,9 @@ impl StepHook for Bodies {
                     Drive::Free => {
                         v[axis] + 0.5 * dt * (b.force[axis] + b.applied_force[axis]) / b.mass_kg
                     }
-                    Drive::Servo(servo) => servo.velocity(b.force[axis], b.stiffness, dt),
+                    Drive::Servo(servo) => {
+                        servo.velocity(b.force[axis], b.stiffness, b.damping, dt)
+                    }
                 };
             }
             b.velocity = v;

@@ -4,17 +4,29 @@
 //! the servo's axis and `s` the sign that makes `s * target` the force the particles exert
 //! when the target is met (+1 for a top cap pressed up by the specimen, -1 for a bottom cap
 //! that must be pushed against it). A positive error moves the body along +axis.
+//!
+//! Both laws divide by the force one step of motion at speed v adds, per unit v: k dt from
+//! the contacts' springs (k their summed normal stiffness) and, at once, c from their
+//! dashpots (c their summed normal dashpot coefficient). So the scale is k_eff dt with
+//! k_eff = k + c / dt. PFC's servo counts the springs only; with dashpots of damping ratio
+//! beta the instant part is c / (k dt) = 2 beta / (omega dt) times the spring part (omega the
+//! contact's frequency), tens of times beta for a DEM timestep, and a servo that ignores it
+//! overshoots every step and chatters at its speed limit instead of settling: on one
+//! contact its error obeys e' = (1 - alpha (1 + g)) e + alpha g e_prev with g = c / (k dt),
+//! whose roots leave the unit circle once g > (2 - alpha) / (2 alpha).
 
 /// Which law turns the force error into a velocity.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ServoLaw {
-    /// PFC's servo: v = alpha e / (k dt), with k the summed normal stiffness of the body's
-    /// contacts; alpha <= 0.5 keeps it stable (PFC's relaxation factor).
+    /// PFC's servo: v = alpha e / (k_eff dt), with k_eff the summed normal stiffness of the
+    /// body's contacts plus their dashpot coefficients over dt (module documentation);
+    /// alpha is PFC's relaxation factor. On PFC's scale (springs only) the loop is stable
+    /// while c / (k dt) < (2 - alpha) / (2 alpha).
     Pfc {
         /// Relaxation factor alpha (0 < alpha <= 1).
         alpha: f64,
     },
-    /// PID on the same scale: v = (Kp e + Ki (1/T) integral(e) dt + Kd T de/dt) / (k dt).
+    /// PID on the same scale: v = (Kp e + Ki (1/T) integral(e) dt + Kd T de/dt) / (k_eff dt).
     /// With Ki = Kd = 0 it is the PFC servo with alpha = Kp.
     Pid {
         /// Proportional gain (dimensionless).
@@ -41,6 +53,10 @@ pub struct Servo {
     pub max_speed: f64,
     /// Stiffness used when the body has no contacts (N/m).
     pub min_stiffness: f64,
+    /// Whether the scale counts the contacts' dashpots (k + c/dt; the default of a new
+    /// servo) or their springs only (k, PFC's scale, what the scenarios' servos use unless
+    /// `servo_dashpots` says otherwise).
+    pub dashpots: bool,
     integral: f64,
     previous: Option<f64>,
 }
@@ -60,9 +76,15 @@ impl Servo {
             law,
             max_speed,
             min_stiffness,
+            dashpots: true,
             integral: 0.0,
             previous: None,
         }
+    }
+
+    /// The same servo on PFC's scale, the springs only (`dashpots = false`), or not.
+    pub fn with_dashpots(self, dashpots: bool) -> Self {
+        Self { dashpots, ..self }
     }
 
     /// Force error e = F - s * target (N).
@@ -70,10 +92,12 @@ impl Servo {
         force - self.sign * self.target_n
     }
 
-    /// Velocity for this step from the measured `force` and the contacts' summed `stiffness`.
-    pub fn velocity(&mut self, force: f64, stiffness: f64, dt: f64) -> f64 {
+    /// Velocity for this step from the measured `force`, the contacts' summed normal
+    /// `stiffness` (N/m) and their summed normal dashpot coefficient `damping` (N s/m).
+    pub fn velocity(&mut self, force: f64, stiffness: f64, damping: f64, dt: f64) -> f64 {
         let e = self.error(force);
-        let k = stiffness.max(self.min_stiffness);
+        let c = if self.dashpots { damping } else { 0.0 };
+        let k = stiffness.max(self.min_stiffness) + c / dt;
         let gain = 1.0 / (k * dt);
         let v = match self.law {
             ServoLaw::Pfc { alpha } => alpha * e * gain,
@@ -85,5 +109,69 @@ impl Servo {
             }
         };
         v.clamp(-self.max_speed, self.max_speed)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cap on one spring-dashpot contact (k, c): the particles push it up with
+    /// F = k delta + c (approach speed), delta = d0 - z. Returns the force errors, relative to
+    /// the target, of the last 100 of `steps` steps, with the servo told the dashpot's
+    /// coefficient or not.
+    fn last_errors(law: ServoLaw, c: f64, tell_damping: bool, steps: usize) -> Vec<f64> {
+        let (k, dt, target) = (1e6, 1e-6, 100.0);
+        let mut servo = Servo::new(target, 1.0, law, 10.0, 1.0).with_dashpots(tell_damping);
+        let (mut z, mut v) = (0.0, 0.0);
+        let mut errors = Vec::new();
+        for n in 0..steps {
+            let force = k * (0.0 - z) + c * (-v);
+            if n >= steps - 100 {
+                errors.push((force - target) / target);
+            }
+            v = servo.velocity(force, k, c, dt);
+            z += v * dt;
+        }
+        errors
+    }
+
+    #[test]
+    fn the_servo_settles_on_dashpots_it_counts() {
+        // c / (k dt) = 3: what a dashpot of damping ratio 0.1 adds at a DEM timestep
+        let worst = |e: Vec<f64>| e.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for law in [
+            ServoLaw::Pfc { alpha: 0.8 },
+            ServoLaw::Pid {
+                kp: 0.5,
+                ki: 0.0,
+                kd: 0.0,
+                time_s: 1e-3,
+            },
+        ] {
+            let counted = worst(last_errors(law, 3.0, true, 2000));
+            assert!(
+                counted < 1e-9,
+                "{law:?}: error {counted} with the dashpot counted"
+            );
+            // the spring-only scale overshoots every step: the cap chatters at its speed
+            // limit around the target instead of settling
+            let ignored = worst(last_errors(law, 3.0, false, 2000));
+            assert!(
+                ignored > 0.1,
+                "{law:?}: error {ignored} with the dashpot ignored"
+            );
+            // PFC's scale is stable up to c / (k dt) = (2 - alpha) / (2 alpha), 0.75 at
+            // alpha 0.8 (and 1.5 for the PID at Kp 0.5): just below it still settles
+            if let ServoLaw::Pfc { .. } = law {
+                assert!(worst(last_errors(law, 0.7, false, 2000)) < 1e-9);
+                assert!(worst(last_errors(law, 0.8, false, 2000)) > 0.1);
+            }
+            // without dashpots the two scales are the same
+            assert_eq!(
+                last_errors(law, 0.0, true, 500),
+                last_errors(law, 0.0, false, 500)
+            );
+        }
     }
 }

@@ -236,7 +236,12 @@ impl Engine {
             world.gravity,
             world.local_damping,
         );
-        force::wall_loads(&mut world.walls, &self.neighbours);
+        force::wall_loads(
+            &mut world.walls,
+            &self.neighbours,
+            &world.particles,
+            &world.interactions,
+        );
         self.times.gather += t2.elapsed();
     }
 

@@ -314,8 +314,9 @@ fn prepare_and_consolidate(
         let target = c.sigma_v_kpa * 1e3 * area * level;
         // minimum stiffness: a bed's worth of contacts, so an empty cap approaches gently
         let kmin = 1e5;
-        device.bodies.bodies[top].drive[2] =
-            Drive::Servo(Servo::new(target, 1.0, law, c.max_speed_m_s, kmin));
+        device.bodies.bodies[top].drive[2] = Drive::Servo(
+            Servo::new(target, 1.0, law, c.max_speed_m_s, kmin).with_dashpots(c.servo_dashpots),
+        );
         // reached when the mean force over a window of hold_steps is within tolerance (the
         // instantaneous force fluctuates with every rearrangement)
         let mut window = 0.0;
@@ -974,15 +975,18 @@ struct ShearSetup {
 fn set_cyclic_target(sh: &ShearSpec, device: &mut Device, sigma_v0: f64, csr: f64, sign: f64) {
     let target = sign * csr * sigma_v0 * 1e3 * device.area_m2;
     let bottom = device.bottom_cap;
-    device.bodies.bodies[bottom].drive[0] = Drive::Servo(Servo::new(
-        target,
-        -1.0,
-        ServoLaw::Pfc {
-            alpha: sh.servo_gain,
-        },
-        sh.velocity_m_s,
-        1e5,
-    ));
+    device.bodies.bodies[bottom].drive[0] = Drive::Servo(
+        Servo::new(
+            target,
+            -1.0,
+            ServoLaw::Pfc {
+                alpha: sh.servo_gain,
+            },
+            sh.velocity_m_s,
+            1e5,
+        )
+        .with_dashpots(sh.servo_dashpots),
+    );
 }
 
 /// The start of shear: rings carried by the top cap, drives, effects' stage start, the warm
@@ -1460,8 +1464,9 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
 
 /// Format version of checkpoint files; a file of another version is refused. Bump it with
 /// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows; 4:
-/// a slot's force and its contact state are kept apart).
-pub const CHECKPOINT_FORMAT: u32 = 4;
+/// a slot's force and its contact state are kept apart; 5: walls and bodies keep their
+/// dashpot coefficient, servos whether they count it).
+pub const CHECKPOINT_FORMAT: u32 = 5;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).
@@ -1474,6 +1479,7 @@ struct WallState {
     force: Vec3,
     moment: Vec3,
     stiffness: f64,
+    damping: f64,
     contacts: u32,
     normal_sum: f64,
 }
@@ -1488,6 +1494,7 @@ struct BodyState {
     force: Vec3,
     moment: Vec3,
     stiffness: f64,
+    damping: f64,
     velocity: Vec3,
     displacement: Vec3,
 }
@@ -1588,6 +1595,7 @@ impl ConsolidatedSpecimen {
                     force: x.force,
                     moment: x.moment,
                     stiffness: x.stiffness,
+                    damping: x.damping,
                     contacts: x.contacts,
                     normal_sum: x.normal_sum,
                 })
@@ -1611,6 +1619,7 @@ impl ConsolidatedSpecimen {
                     force: b.force,
                     moment: b.moment,
                     stiffness: b.stiffness,
+                    damping: b.damping,
                     velocity: b.velocity,
                     displacement: b.displacement,
                 })
@@ -1703,6 +1712,7 @@ impl ConsolidatedSpecimen {
             w.force = s.force;
             w.moment = s.moment;
             w.stiffness = s.stiffness;
+            w.damping = s.damping;
             w.contacts = s.contacts;
             w.normal_sum = s.normal_sum;
         }
@@ -1720,6 +1730,7 @@ impl ConsolidatedSpecimen {
             b.force = s.force;
             b.moment = s.moment;
             b.stiffness = s.stiffness;
+            b.damping = s.damping;
             b.velocity = s.velocity;
             b.displacement = s.displacement;
         }

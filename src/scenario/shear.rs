@@ -209,6 +209,10 @@ pub struct ConsolidationSpec {
     /// PID time scale (s).
     #[serde(default = "pid_t")]
     pub servo_time_s: f64,
+    /// Whether the servo's scale counts the cap contacts' dashpots (k + c/dt) or their
+    /// springs only (k, PFC's scale, the default; see [`crate::device::servo`]).
+    #[serde(default)]
+    pub servo_dashpots: bool,
     /// Largest cap speed (m/s).
     #[serde(default = "vmax")]
     pub max_speed_m_s: f64,
@@ -298,6 +302,10 @@ pub struct ShearSpec {
     /// softer than the contacts' normal stiffness the gain is scaled by, hence a small value).
     #[serde(default = "cyclic_gain")]
     pub servo_gain: f64,
+    /// Whether that servo's scale counts the cap contacts' dashpots, as
+    /// `consolidation.servo_dashpots` (default false, PFC's scale).
+    #[serde(default)]
+    pub servo_dashpots: bool,
     /// Strain path between ParaView snapshots in `vtk/` (%); 0 = none.
     #[serde(default = "snap")]
     pub snapshot_interval_strain_pct: f64,

@@ -43,7 +43,8 @@ pub struct Body {
     pub moment: Vec3,
     /// Summed normal stiffness of the body's contacts (N/m).
     pub stiffness: f64,
-    /// Summed normal dashpot coefficient of the body's contacts (N s/m).
+    /// Summed normal dashpot coefficient of the body's contacts (N s/m), kept only while a
+    /// servo of the body counts it (0 otherwise).
     pub damping: f64,
     /// Velocity (m/s).
     pub velocity: Vec3,
@@ -124,13 +125,35 @@ impl Bodies {
             b.force = Vec3::zeros();
             b.moment = Vec3::zeros();
             b.stiffness = 0.0;
-            b.damping = 0.0;
             for w in &b.walls {
                 let wall = world.walls.get(*w);
                 b.force += wall.force;
                 b.moment += wall.moment;
                 b.stiffness += wall.stiffness;
-                b.damping += wall.damping;
+            }
+        }
+    }
+
+    /// Sum the normal dashpot coefficients of the contacts of each body with a servo that
+    /// counts them, in slot order; only for those, since each costs a square root a step.
+    pub fn collect_dashpots(&mut self, world: &World, nb: &Neighbours) {
+        for b in &mut self.bodies {
+            b.damping = 0.0;
+            if !b
+                .drive
+                .iter()
+                .any(|d| matches!(d, Drive::Servo(s) if s.dashpots))
+            {
+                continue;
+            }
+            for (s, c) in nb.wall_contact.iter().enumerate() {
+                let w = nb.ww[s];
+                if c.overlap > 0.0 && b.walls.iter().any(|x| x.0 == w) {
+                    let i = nb.wp[s] as usize;
+                    let p = &world.particles;
+                    let model = world.interactions.with_wall(w, p.material[i]);
+                    b.damping += model.normal_damping(p.mass[i], c.stiffness);
+                }
             }
         }
     }
@@ -169,8 +192,9 @@ impl StepHook for Bodies {
         }
     }
 
-    fn post_force(&mut self, world: &mut World, _neighbours: &Neighbours) {
+    fn post_force(&mut self, world: &mut World, neighbours: &Neighbours) {
         self.collect_loads(world);
+        self.collect_dashpots(world, neighbours);
         let dt = world.dt;
         for b in &mut self.bodies {
             for axis in 0..3 {

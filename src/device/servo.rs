@@ -19,9 +19,9 @@
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ServoLaw {
     /// PFC's servo: v = alpha e / (k_eff dt), with k_eff the summed normal stiffness of the
-    /// body's contacts plus their dashpot coefficients over dt (module documentation);
-    /// alpha is PFC's relaxation factor. On PFC's scale (springs only) the loop is stable
-    /// while c / (k dt) < (2 - alpha) / (2 alpha).
+    /// body's contacts, plus their dashpot coefficients over dt where the servo counts them
+    /// (module documentation); alpha is PFC's relaxation factor. On PFC's scale (springs
+    /// only) the loop is stable while c / (k dt) < (2 - alpha) / (2 alpha).
     Pfc {
         /// Relaxation factor alpha (0 < alpha <= 1).
         alpha: f64,
@@ -53,9 +53,8 @@ pub struct Servo {
     pub max_speed: f64,
     /// Stiffness used when the body has no contacts (N/m).
     pub min_stiffness: f64,
-    /// Whether the scale counts the contacts' dashpots (k + c/dt; the default of a new
-    /// servo) or their springs only (k, PFC's scale, what the scenarios' servos use unless
-    /// `servo_dashpots` says otherwise).
+    /// Whether the scale counts the contacts' dashpots (k + c/dt) or their springs only (k,
+    /// PFC's scale: the default, as in the scenarios' `servo_dashpots`).
     pub dashpots: bool,
     integral: f64,
     previous: Option<f64>,
@@ -76,13 +75,13 @@ impl Servo {
             law,
             max_speed,
             min_stiffness,
-            dashpots: true,
+            dashpots: false,
             integral: 0.0,
             previous: None,
         }
     }
 
-    /// The same servo on PFC's scale, the springs only (`dashpots = false`), or not.
+    /// The same servo with its scale counting the dashpots (`true`) or on PFC's scale.
     pub fn with_dashpots(self, dashpots: bool) -> Self {
         Self { dashpots, ..self }
     }

@@ -224,26 +224,21 @@ pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: 
         });
 }
 
-/// Sum what the particles exert on each wall (sequentially, in slot order), with the
-/// stiffness and dashpot coefficient of its contacts.
-pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours, p: &Particles, inter: &Interactions) {
+/// Sum what the particles exert on each wall (sequentially, in slot order).
+pub fn wall_loads(walls: &mut WallSet, nb: &Neighbours) {
     for w in &mut walls.walls {
         w.force = Vec3::zeros();
         w.moment = Vec3::zeros();
         w.stiffness = 0.0;
-        w.damping = 0.0;
         w.normal_sum = 0.0;
         w.contacts = 0;
     }
     for (s, (o, c)) in nb.wall_force.iter().zip(&nb.wall_contact).enumerate() {
         if c.overlap > 0.0 {
-            let (i, wi) = (nb.wp[s] as usize, nb.ww[s]);
-            let model = inter.with_wall(wi, p.material[i]);
-            let w = &mut walls.walls[wi as usize];
+            let w = &mut walls.walls[nb.ww[s] as usize];
             w.force -= o.force;
             w.moment += o.torque_2;
             w.stiffness += c.stiffness;
-            w.damping += model.normal_damping(p.mass[i], c.stiffness);
             w.normal_sum += c.normal;
             w.contacts += 1;
         }

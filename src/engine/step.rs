@@ -236,12 +236,7 @@ impl Engine {
             world.gravity,
             world.local_damping,
         );
-        force::wall_loads(
-            &mut world.walls,
-            &self.neighbours,
-            &world.particles,
-            &world.interactions,
-        );
+        force::wall_loads(&mut world.walls, &self.neighbours);
         self.times.gather += t2.elapsed();
     }
 

@@ -33,8 +33,6 @@ pub struct Wall {
     pub moment: Vec3,
     /// Sum of the normal tangent stiffnesses of its contacts (N/m), for servo gains.
     pub stiffness: f64,
-    /// Sum of the normal dashpot coefficients of its contacts (N s/m), for servo gains.
-    pub damping: f64,
     /// Number of particles touching it.
     pub contacts: u32,
     /// Sum of the normal force magnitudes of its contacts (N), e.g. the ring pressure.
@@ -59,7 +57,6 @@ impl Wall {
             force: Vec3::zeros(),
             moment: Vec3::zeros(),
             stiffness: 0.0,
-            damping: 0.0,
             contacts: 0,
             normal_sum: 0.0,
             adjacent: Vec::new(),

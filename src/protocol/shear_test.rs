@@ -1464,8 +1464,8 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
 
 /// Format version of checkpoint files; a file of another version is refused. Bump it with
 /// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows; 4:
-/// a slot's force and its contact state are kept apart; 5: walls and bodies keep their
-/// dashpot coefficient, servos whether they count it).
+/// a slot's force and its contact state are kept apart; 5: bodies keep their dashpot
+/// coefficient, servos whether they count it).
 pub const CHECKPOINT_FORMAT: u32 = 5;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
@@ -1479,7 +1479,6 @@ struct WallState {
     force: Vec3,
     moment: Vec3,
     stiffness: f64,
-    damping: f64,
     contacts: u32,
     normal_sum: f64,
 }
@@ -1595,7 +1594,6 @@ impl ConsolidatedSpecimen {
                     force: x.force,
                     moment: x.moment,
                     stiffness: x.stiffness,
-                    damping: x.damping,
                     contacts: x.contacts,
                     normal_sum: x.normal_sum,
                 })
@@ -1712,7 +1710,6 @@ impl ConsolidatedSpecimen {
             w.force = s.force;
             w.moment = s.moment;
             w.stiffness = s.stiffness;
-            w.damping = s.damping;
             w.contacts = s.contacts;
             w.normal_sum = s.normal_sum;
         }

@@ -121,7 +121,7 @@ mod tests {
     /// coefficient or not.
     fn last_errors(law: ServoLaw, c: f64, tell_damping: bool, steps: usize) -> Vec<f64> {
         let (k, dt, target) = (1e6, 1e-6, 100.0);
-        let mut servo = Servo::new(target, 1.0, law, 10.0, 1.0).with_dashpots(tell_damping);
+        let mut servo = Servo::new(target, 1.0, law, 1000.0, 1.0).with_dashpots(tell_damping);
         let (mut z, mut v) = (0.0, 0.0);
         let mut errors = Vec::new();
         for n in 0..steps {
@@ -153,6 +153,14 @@ mod tests {
                 counted < 1e-9,
                 "{law:?}: error {counted} with the dashpot counted"
             );
+            // the scale is what one step of motion adds: from rest, the first step removes
+            // exactly the fraction alpha (Kp) of the error, for any dashpot
+            let first = last_errors(law, 3.0, true, 101)[0];
+            let alpha = match law {
+                ServoLaw::Pfc { alpha } => alpha,
+                ServoLaw::Pid { kp, .. } => kp,
+            };
+            assert!((first - (alpha - 1.0)).abs() < 1e-12, "{law:?}: {first}");
             // the spring-only scale overshoots every step: the cap chatters at its speed
             // limit around the target instead of settling
             let ignored = worst(last_errors(law, 3.0, false, 2000));

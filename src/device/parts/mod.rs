@@ -3,7 +3,8 @@
 //! - a plane is Parry's `HalfSpace` (the free-form scenario's walls, box walls);
 //! - a ring is [`RingShape`], a hollow cylinder band, a custom Parry shape;
 //! - a cap is [`DiscShape`], a solid disc of the inner diameter;
-//! - box walls are Parry's `Cuboid`.
+//! - box walls are Parry's `Cuboid` (answered here with Parry's own arithmetic, without the
+//!   feature search it needs only for a ball centre on the surface).
 //!
 //! The engine always queries with the part first and the ball second: Parry 0.31 gets
 //! `HalfSpace` contacts wrong the other way round.
@@ -13,13 +14,14 @@ mod ring;
 pub use disc::DiscShape;
 pub use ring::RingShape;
 
-use parry3d_f64::math::{Pose, Real, Vector};
+use parry3d_f64::math::{Pose, Real, Vector, DEFAULT_EPSILON};
+use parry3d_f64::query::details::{contact_convex_polyhedron_ball, contact_halfspace_support_map};
 use parry3d_f64::query::{
     ClosestPoints, Contact, DefaultQueryDispatcher, NonlinearRigidMotion, QueryDispatcher,
     QueryDispatcherChain, ShapeCastHit, ShapeCastOptions, ShapeDistance, ShapeIntersection,
     Unsupported,
 };
-use parry3d_f64::shape::{Ball, Shape};
+use parry3d_f64::shape::{Ball, Cuboid, HalfSpace, Shape};
 
 /// The dispatcher for sphere-part queries: device shapes first, Parry's defaults after.
 pub type PartDispatcher = QueryDispatcherChain<DeviceDispatcher, DefaultQueryDispatcher>;
@@ -53,6 +55,38 @@ impl DeviceDispatcher {
     }
 }
 
+/// Parry's cuboid-ball contact (`contact_convex_polyhedron_ball`) for a ball whose centre is
+/// outside the cuboid, with the same arithmetic and so the same bits, without the search for
+/// the feature Parry only needs when the centre lies on the surface. `None` (centre inside or
+/// on the surface): ask Parry.
+#[inline]
+fn cuboid_ball_outside(
+    pos12: &Pose,
+    cuboid: &Cuboid,
+    ball: &Ball,
+    prediction: Real,
+) -> Option<Option<Contact>> {
+    let c = pos12.translation;
+    let (mins, maxs) = (-cuboid.half_extents, cuboid.half_extents);
+    // Aabb::do_project_local_point of a point outside the box
+    let shift = (mins - c).max(Vector::ZERO) - (c - maxs).max(Vector::ZERO);
+    if shift == Vector::ZERO {
+        return None;
+    }
+    let proj = c + shift;
+    let (dir, len) = (proj - c).normalize_and_length();
+    if len < DEFAULT_EPSILON {
+        return None;
+    }
+    let dist = len - ball.radius;
+    if dist > prediction {
+        return Some(None);
+    }
+    let n1 = -dir;
+    let n2 = pos12.rotation.inverse() * -n1;
+    Some(Some(Contact::new(proj, n2 * ball.radius, n1, n2, dist)))
+}
+
 impl QueryDispatcher for DeviceDispatcher {
     fn contact(
         &self,
@@ -74,6 +108,14 @@ impl QueryDispatcher for DeviceDispatcher {
             Self::ball_part(&pos, ball, prediction, |c, rad| {
                 d.ball_contact_local(c, rad)
             })
+        } else if let Some(h) = part.as_shape::<HalfSpace>() {
+            // Parry's own function, called for a ball rather than through its dispatcher
+            contact_halfspace_support_map(&pos, h, ball, prediction)
+        } else if let Some(b) = part.as_shape::<Cuboid>() {
+            match cuboid_ball_outside(&pos, b, ball, prediction) {
+                Some(c) => c,
+                None => contact_convex_polyhedron_ball(&pos, b, ball, prediction),
+            }
         } else {
             return Err(Unsupported);
         };
@@ -125,5 +167,73 @@ impl QueryDispatcher for DeviceDispatcher {
         _: bool,
     ) -> Result<Option<ShapeCastHit>, Unsupported> {
         Err(Unsupported)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Rotation;
+    use rand::{Rng, SeedableRng};
+
+    /// The cuboid's own path gives Parry's contact to the bit, outside, inside, on edges and
+    /// corners, from either side of the query and in a turned frame; so does a plane's.
+    #[test]
+    fn a_cuboid_contact_is_parrys_to_the_bit() {
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let cuboid = Cuboid::new(Vector::new(0.04, 0.002, 0.03));
+        let ball = Ball::new(0.0047625);
+        let plane = HalfSpace::new(Vector::new(0.6, 0.0, 0.8));
+        let (ours, parry) = (dispatcher(), DefaultQueryDispatcher);
+        let mut outside = 0;
+        let mut touching = 0;
+        for k in 0..20_000 {
+            let p = Vector::new(
+                rng.gen_range(-0.05..0.05),
+                rng.gen_range(-0.01..0.01),
+                rng.gen_range(-0.04..0.04),
+            );
+            // some centres exactly on a face, an edge or a corner plane
+            let p = match k % 4 {
+                0 => Vector::new(p.x, 0.002, p.z),
+                1 => Vector::new(0.04, p.y, -0.03),
+                _ => p,
+            };
+            let rot = if k % 3 == 0 {
+                Rotation::from_scaled_axis(Vector::new(0.3, -0.2, 0.7))
+            } else {
+                Rotation::IDENTITY
+            };
+            let pos12 = Pose::from_parts(p, rot);
+            for (pos, g1, g2) in [
+                (pos12, &cuboid as &dyn Shape, &ball as &dyn Shape),
+                (pos12.inverse(), &ball as &dyn Shape, &cuboid as &dyn Shape),
+                (pos12, &plane as &dyn Shape, &ball as &dyn Shape),
+            ] {
+                let a = ours.contact(&pos, g1, g2, 0.0).unwrap();
+                let b = parry.contact(&pos, g1, g2, 0.0).unwrap();
+                let bits = |c: &Option<Contact>| {
+                    c.map(|c| {
+                        [
+                            c.point1.to_array(),
+                            c.point2.to_array(),
+                            c.normal1.to_array(),
+                            c.normal2.to_array(),
+                            [c.dist; 3],
+                        ]
+                        .map(|v| v.map(f64::to_bits))
+                    })
+                };
+                assert_eq!(bits(&a), bits(&b), "centre {p:?}, turned {}", k % 3 == 0);
+                if a.is_some() {
+                    touching += 1;
+                }
+            }
+            outside += (cuboid.half_extents - p.abs()).min_element().lt(&0.0) as usize;
+        }
+        assert!(
+            outside > 1000 && touching > 1000,
+            "{outside} outside, {touching} touching"
+        );
     }
 }

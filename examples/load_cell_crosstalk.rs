@@ -19,10 +19,12 @@ use sheardem::effects::{self, Catalogue, Effect, EffectInfo, Param};
 use sheardem::engine::World;
 use sheardem::lab::calibrate::{self, Calibration};
 use sheardem::lab::diagnose::{self, Diagnosis};
+use sheardem::lab::measured::Measured;
 use sheardem::lab::probe::Study;
 use sheardem::lab::synth::{self, Logger};
 use sheardem::measure::boundary::Channels;
 use sheardem::protocol::progress::Progress;
+use sheardem::scenario::shear::ShearScenario;
 use sheardem::scenario::{self, Scenario};
 use std::path::{Path, PathBuf};
 
@@ -90,42 +92,47 @@ pub struct Walk {
 /// the scenario + 1000, relative noise `noise`), then diagnose twice and calibrate, all under
 /// `work`.
 pub fn walk(scenario_path: &Path, work: &Path, truth: f64, noise: f64) -> Result<Walk> {
-    let load = |set: &[String]| -> Result<_> {
-        match scenario::load(scenario_path, set)? {
-            Scenario::Shear(s) => Ok(*s),
-            _ => anyhow::bail!("{} is not a simple_shear scenario", scenario_path.display()),
-        }
-    };
-    let dir = scenario_path
-        .parent()
-        .unwrap_or(Path::new("."))
-        .to_path_buf();
-    let hidden = load(&[format!("effects.{NAME}.coefficient={truth}")])?;
-    let lab = work.join("lab.csv");
+    let measured = synthesize(scenario_path, &work.join("lab.csv"), truth, noise)?;
+    let study = Study::new(
+        load(scenario_path, &[])?,
+        &scenario_dir(scenario_path),
+        measured,
+        &work.join("study"),
+        None,
+        &mut Progress::silent(),
+    )?;
+    walk_study(study)
+}
+
+/// The loop's measurements: `scenario` with the crosstalk at `truth`, on the packing seed of
+/// the scenario + 1000, logged at 200 points with relative noise `noise` into `lab` (and its
+/// sidecar), read back.
+pub fn synthesize(scenario_path: &Path, lab: &Path, truth: f64, noise: f64) -> Result<Measured> {
+    let hidden = load(
+        scenario_path,
+        &[format!("effects.{NAME}.coefficient={truth}")],
+    )?;
     let seed = hidden.seed + 1000;
     synth::synthesize(
         hidden,
-        &dir,
+        &scenario_dir(scenario_path),
         &catalogue(),
         Logger {
             seed,
             noise,
             points: 200,
         },
-        &lab,
+        lab,
         Progress::silent(),
     )?;
-    let measured = sheardem::lab::measured::read(&lab)?;
-    // one study: the second diagnosis, with the effect registered, only runs its probes
-    let mut study = Study::with_catalogue(
-        load(&[])?,
-        &dir,
-        measured,
-        &work.join("study"),
-        None,
-        effects::builtin(),
-        &mut Progress::silent(),
-    )?;
+    sheardem::lab::measured::read(lab)
+}
+
+/// The loop on a study of the scenario as it is against the measurements: diagnose with the
+/// built-in catalogue, again with the effect registered (only its probes run: the study keeps
+/// the runs it made), then calibrate it from the second diagnosis' estimate.
+pub fn walk_study(mut study: Study) -> Result<Walk> {
+    study.catalogue = effects::builtin();
     let builtin = diagnose::diagnose(&study)?;
     study.catalogue = catalogue();
     let extended = diagnose::diagnose(&study)?;
@@ -140,6 +147,20 @@ pub fn walk(scenario_path: &Path, work: &Path, truth: f64, noise: f64) -> Result
         extended,
         calibration,
     })
+}
+
+fn load(scenario_path: &Path, set: &[String]) -> Result<ShearScenario> {
+    match scenario::load(scenario_path, set)? {
+        Scenario::Shear(s) => Ok(*s),
+        _ => anyhow::bail!("{} is not a simple_shear scenario", scenario_path.display()),
+    }
+}
+
+fn scenario_dir(scenario_path: &Path) -> PathBuf {
+    scenario_path
+        .parent()
+        .unwrap_or(Path::new("."))
+        .to_path_buf()
 }
 
 fn main() -> Result<()> {

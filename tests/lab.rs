@@ -200,44 +200,15 @@ fn synth_writes_lab_channels_that_compare_reads() {
     assert!(v["fails_at"].is_array());
 }
 
-/// The "laboratory" had rough box walls that the model lacks: diagnose must rank that effect
-/// first and estimate its friction; calibrate must bring the error down and log every run.
+/// The "laboratory" had rough box walls that the model lacks: calibrate, started where the
+/// user says, fits their friction from the command line, logs every run, writes the
+/// calibrated scenario beside them, and the report shows the falling error.
 #[test]
-fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
+fn calibrate_fits_a_friction_from_the_command_line() {
     let t = tmp();
     let lab = t.path().join("lab.csv");
     let sc = "scenarios/quick/shear_box/steel-box.toml";
     synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.0);
-    let out = t.path().join("diag");
-    let json = sheardem_ok(&[
-        "diagnose",
-        sc,
-        "--measured",
-        lab.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-        "--json",
-    ]);
-    let d: serde_json::Value = serde_json::from_str(&json).unwrap();
-    let ranking = d["ranking"].as_array().unwrap();
-    assert_eq!(
-        ranking[0]["effect"].as_str(),
-        Some("ring_friction"),
-        "{json}"
-    );
-    let explained = ranking[0]["explained"].as_f64().unwrap();
-    assert!(explained > 0.3, "explained {explained}");
-    let mu = ranking[0]["estimate"]["mu"].as_f64().unwrap();
-    assert!(mu > 0.05 && mu < 0.4, "estimate {mu}");
-    assert!(d["baseline_error"].as_f64().unwrap() > 0.0);
-    assert!(d["scatter"].as_f64().unwrap() > 0.0, "{json}");
-    // effects that explain little say so
-    assert!(ranking
-        .iter()
-        .skip(1)
-        .any(|r| r["why"].as_str().unwrap().contains("explains little")));
-    assert!(out.join("diagnose.json").exists());
-
     let cal = t.path().join("cal");
     let json = sheardem_ok(&[
         "calibrate",
@@ -247,7 +218,7 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
         "--with",
         "ring_friction",
         "--start",
-        &format!("{mu}"),
+        "0.15",
         "--iterations",
         "4",
         "--out",
@@ -266,6 +237,7 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
         "baseline + 4 runs"
     );
     let fitted = c["params"]["mu"].as_f64().unwrap();
+    eprintln!("ring friction 0.2 hidden: fitted {fitted:.4}, error {before:.4} -> {after:.4}");
     // this loose box liquefies by 0.6 % and its error jumps with the friction (the tutorial
     // shows 0.14, 0.04, 0.23 at 0.111, 0.124, 0.136), so the fit is only asked to stay in
     // the range of a rough wall; the lab box's suite asks 25 % of the effects it hides
@@ -301,78 +273,11 @@ fn diagnose_finds_the_missing_effect_and_calibrate_fits_it() {
         "the baseline run is overlaid"
     );
     crate::report::check_in_browser(&cal.join("report.html"), figs.len());
-    // and of the diagnosis: the ranking as bars, ring_friction first
-    sheardem_ok(&[
-        "report",
-        out.to_str().unwrap(),
-        "--measured",
-        lab.to_str().unwrap(),
-    ]);
-    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
-    let figs = crate::report::figures(&html);
-    let bars = &figs["effect-ranking"];
-    assert_eq!(bars["data-points"], ranking.len().to_string());
-    assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
 }
 
 #[path = "../examples/load_cell_crosstalk.rs"]
 #[allow(dead_code)]
 mod load_cell_crosstalk;
-
-/// A user's own effect, not in the catalogue: measurements of the lab box whose vertical load
-/// cell picks up the shear force (coefficient 1, another packing, 1.5 % noise). With the
-/// built-in catalogue diagnose must say that no catalogued effect explains them well; with
-/// the effect registered through the same door it must rank it first, and calibrate must
-/// bring the error down.
-#[test]
-fn a_users_effect_is_found_once_registered() {
-    let t = tmp();
-    let w = load_cell_crosstalk::walk(
-        &root().join("scenarios/quick/shear_box/lab-box.toml"),
-        t.path(),
-        1.0,
-        0.015,
-    )
-    .unwrap();
-    let top = &w.builtin.ranking[0];
-    assert!(
-        top.explained < 0.3,
-        "{} claims {:.2}: {}",
-        top.effect,
-        top.explained,
-        w.builtin.verdict
-    );
-    assert!(
-        w.builtin
-            .verdict
-            .contains("no effect in the catalogue explains"),
-        "{}",
-        w.builtin.verdict
-    );
-    // found: first, with a real share of the error (on this box it reaches the packing
-    // scatter beside friction_schedule, and its lower error ranks it first)
-    let top = &w.extended.ranking[0];
-    assert_eq!(
-        top.effect,
-        load_cell_crosstalk::NAME,
-        "{}",
-        w.extended.verdict
-    );
-    assert!(
-        top.explained > 0.1,
-        "{} explains {:.2}: {}",
-        top.effect,
-        top.explained,
-        w.extended.verdict
-    );
-    let c = &w.calibration;
-    assert!(
-        c.error_after < 0.6 * c.error_before,
-        "error {} -> {}",
-        c.error_before,
-        c.error_after
-    );
-}
 
 /// The hidden-effect tests' laboratory: `scenario` run on packing `seed`, logged at 200 points
 /// with 1.5 % noise into `out`, and read back.
@@ -413,8 +318,12 @@ struct Hidden {
 /// hidden at a value drawn by a seeded generator; diagnose must rank it first, calibrate
 /// (from diagnose's estimate) must recover it within 25 %, cut the error at least 3 x and end
 /// within 1.5 x of the floor (the true model on the model's own packing against the same
-/// data). Measurements with nothing hidden must not be claimed by any effect. The probe runs
-/// do not depend on the data, so one study serves every data set.
+/// data). Measurements with nothing hidden must not be claimed by any effect. Measurements
+/// of a user's effect (`examples/load_cell_crosstalk.rs`: the vertical load cell picks up
+/// the shear force, coefficient 1) must not be claimed by the built-in catalogue, and once
+/// the effect is registered diagnose must rank it first and calibrate bring the error down.
+/// The probe runs do not depend on the data, so one study serves every data set (the user's
+/// effect only adds its own probes and calibration).
 #[test]
 fn hidden_effects_are_ranked_first_and_recovered() {
     use rand::{Rng, SeedableRng};
@@ -475,11 +384,16 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| vec![set(h, *v)]).collect();
     sets.push(Vec::new());
     let seed = load(&[]).seed + 1000;
-    let data: Vec<_> = sets
-        .par_iter()
-        .enumerate()
-        .map(|(i, s)| lab_data(load(s), &dir, seed, &t.path().join(format!("lab-{i}.csv"))))
-        .collect();
+    // and the measurements of a user's effect, the load cell's crosstalk (coefficient 1)
+    let (data, crosstalk): (Vec<_>, _) = rayon::join(
+        || {
+            sets.par_iter()
+                .enumerate()
+                .map(|(i, s)| lab_data(load(s), &dir, seed, &t.path().join(format!("lab-{i}.csv"))))
+                .collect()
+        },
+        || load_cell_crosstalk::synthesize(&path, &t.path().join("lab-crosstalk.csv"), 1.0, 0.015),
+    );
     let base = Study::new(
         load(&[]),
         &dir,
@@ -540,81 +454,165 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     if d.ranking.iter().any(|r| r.explained >= 0.2) {
         failed.push("nothing hidden");
     }
+    // a user's own effect: with the built-in catalogue nothing may claim the data; once it
+    // is registered through the same door it must come first, with a real share of the error
+    // (on this box it reaches the packing scatter beside friction_schedule, and its lower
+    // error ranks it first), and calibrate must bring the error down
+    let s = base
+        .with_measured(crosstalk.unwrap(), &t.path().join("crosstalk"))
+        .unwrap();
+    let w = load_cell_crosstalk::walk_study(s).unwrap();
+    let (top, found, c) = (
+        &w.builtin.ranking[0],
+        &w.extended.ranking[0],
+        &w.calibration,
+    );
+    table.push(format!(
+        "a user's effect: built-in catalogue, largest share {:.2} ({}); registered, {} first \
+         with {:.2}; calibrated coefficient {:.3} (truth 1), error {:.4} -> {:.4}",
+        top.explained,
+        top.effect,
+        found.effect,
+        found.explained,
+        c.params.get("coefficient").copied().unwrap_or(f64::NAN),
+        c.error_before,
+        c.error_after
+    ));
+    if top.explained >= 0.3
+        || !w
+            .builtin
+            .verdict
+            .contains("no effect in the catalogue explains")
+        || found.effect != load_cell_crosstalk::NAME
+        || found.explained <= 0.1
+        || c.error_after >= 0.6 * c.error_before
+    {
+        failed.push("a user's effect");
+    }
     let table = table.join("\n");
     eprintln!("{table}");
     assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
 }
 
-/// The sixth effect, on the host where its signature stands out: the seed's friction schedule
-/// hidden in measurements of the wide, smooth lab box (another packing, 1.5 % noise) must be
-/// ranked first, and switching it on must cut the error at least 3 x to within 1.5 x of the
-/// floor. On the 400-sphere box the same data come second behind rolling resistance and the
-/// true model cuts the error 2.2 x: that box's packing scatter is as large as the signature.
-/// Run by hand: a diagnosis of the wide box is about 9 minutes on two cores, and inside the CI
-/// suite, beside the other tests, it took the tests from 15 to 27.5 minutes.
-/// `cargo test --release --test main -- --ignored the_friction_schedule`
+/// The loop end to end from the command line, and the sixth effect of the hidden-effect bar,
+/// on the host where its signature stands out: the seed's friction schedule hidden in
+/// measurements of the wide, smooth lab box (another packing, 1.5 % noise). `diagnose` must
+/// rank it first and say of others that they explain little; `calibrate`, switching it on,
+/// must cut the error at least 3 x; the calibrated scenario it writes, run and compared
+/// against the same data, is the floor (the true model on the model's own packing), and
+/// calibrate's error must be within 1.5 x of it. On the 400-sphere box the same data come
+/// second behind rolling resistance and the true model cuts the error 2.2 x: that box's
+/// packing scatter is as large as the signature.
 #[test]
-#[ignore = "10 minutes on two cores; run by hand"]
-fn the_friction_schedule_is_found_in_the_wide_box() {
-    use sheardem::lab::{calibrate, diagnose, probe::Study};
-    use sheardem::protocol::progress::Progress;
-    use sheardem::scenario::{self, Scenario};
+fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() {
     let t = tmp();
-    let path = root().join("scenarios/quick/shear_box/lab-box-wide.toml");
-    let dir = path.parent().unwrap().to_path_buf();
-    let load = |set: &[&str]| {
-        let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-        match scenario::load(&path, &set).unwrap() {
-            Scenario::Shear(s) => *s,
-            _ => unreachable!(),
-        }
-    };
-    // the laboratory's specimen and the model's, prepared side by side
-    let (data, s) = rayon::join(
-        || {
-            lab_data(
-                load(&["effects.friction_schedule.enabled=true"]),
-                &dir,
-                load(&[]).seed + 1000,
-                &t.path().join("lab.csv"),
-            )
-        },
-        || {
-            Study::new(
-                load(&[]),
-                &dir,
-                Measured {
-                    samples: Vec::new(),
-                    meta: Metadata::default(),
-                },
-                &t.path().join("study"),
-                None,
-                &mut Progress::silent(),
-            )
-            .unwrap()
-        },
-    );
-    let s = s.with_measured(data, &t.path().join("probes")).unwrap();
-    let d = diagnose::diagnose(&s).unwrap();
-    let shares: Vec<String> = d
-        .ranking
+    let sc = "scenarios/quick/shear_box/lab-box-wide.toml";
+    let lab = t.path().join("lab.csv");
+    sheardem_ok(&[
+        "synth",
+        sc,
+        "--set",
+        "effects.friction_schedule.enabled=true",
+        "--out",
+        lab.to_str().unwrap(),
+        "--noise",
+        "0.015",
+        "--points",
+        "200",
+        "--quiet",
+    ]);
+    let lab = lab.to_str().unwrap();
+    let out = t.path().join("diag");
+    let json = sheardem_ok(&[
+        "diagnose",
+        sc,
+        "--measured",
+        lab,
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+        "--quiet",
+    ]);
+    let d: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let ranking = d["ranking"].as_array().unwrap();
+    let shares: Vec<String> = ranking
         .iter()
-        .map(|r| format!("{} {:.3}", r.effect, r.explained))
+        .map(|r| format!("{} {:.3}", r["effect"], r["explained"].as_f64().unwrap()))
         .collect();
-    eprintln!(
-        "baseline {:.4}, scatter {:.4}: {shares:?}",
-        d.baseline_error, d.scatter
+    let (baseline, scatter) = (
+        d["baseline_error"].as_f64().unwrap(),
+        d["scatter"].as_f64().unwrap(),
     );
-    assert_eq!(d.ranking[0].effect, "friction_schedule", "{shares:?}");
-    let c = calibrate::calibrate(&s, "friction_schedule", None, 6, |_| {}).unwrap();
-    let floor = s
-        .score(Some("friction_schedule"), &Default::default(), "floor")
-        .unwrap()
-        .error;
-    eprintln!(
-        "error {:.4} -> {:.4}, floor {floor:.4}",
-        c.error_before, c.error_after
+    eprintln!("baseline {baseline:.4}, scatter {scatter:.4}: {shares:?}");
+    assert_eq!(
+        ranking[0]["effect"].as_str(),
+        Some("friction_schedule"),
+        "{shares:?}"
     );
-    assert!(c.error_before >= 3.0 * c.error_after, "{c:?}");
-    assert!(c.error_after <= 1.5 * floor, "floor {floor}");
+    let explained = ranking[0]["explained"].as_f64().unwrap();
+    assert!(explained > 0.5, "{shares:?}");
+    assert!(scatter > 0.0 && scatter < baseline, "{json}");
+    // effects that explain little say so
+    assert!(ranking
+        .iter()
+        .skip(1)
+        .any(|r| r["why"].as_str().unwrap().contains("explains little")));
+    assert!(out.join("diagnose.json").exists());
+
+    let cal = t.path().join("cal");
+    let json = sheardem_ok(&[
+        "calibrate",
+        sc,
+        "--measured",
+        lab,
+        "--with",
+        "friction_schedule",
+        "--out",
+        cal.to_str().unwrap(),
+        "--json",
+        "--quiet",
+    ]);
+    let c: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let (before, after) = (
+        c["error_before"].as_f64().unwrap(),
+        c["error_after"].as_f64().unwrap(),
+    );
+    assert!(
+        (before - baseline).abs() <= 1e-12 * baseline,
+        "{before} vs {baseline}"
+    );
+    assert!(before >= 3.0 * after, "error {before} -> {after}");
+    // the next run starts from the calibrated scenario: run as it is written, it is the true
+    // model on the model's own packing, and its error against the data is the floor
+    let next = cal.join("calibrated.toml");
+    let run = t.path().join("next");
+    sheardem_ok(&[
+        "run",
+        next.to_str().unwrap(),
+        "--out",
+        run.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let json = sheardem_ok(&[
+        "compare",
+        "--simulated",
+        run.to_str().unwrap(),
+        "--measured",
+        lab,
+        "--json",
+    ]);
+    let floor = serde_json::from_str::<serde_json::Value>(&json).unwrap()["error"]
+        .as_f64()
+        .unwrap();
+    eprintln!("error {before:.4} -> {after:.4}, floor {floor:.4}");
+    assert!(after <= 1.5 * floor, "error {after}, floor {floor}");
+
+    // the report of the diagnosis: the ranking as bars, the friction schedule first
+    sheardem_ok(&["report", out.to_str().unwrap(), "--measured", lab]);
+    let html = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let figs = crate::report::figures(&html);
+    let bars = &figs["effect-ranking"];
+    assert_eq!(bars["data-points"], ranking.len().to_string());
+    assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
+    crate::report::check_in_browser(&out.join("report.html"), figs.len());
 }

@@ -170,23 +170,11 @@ fn synth_writes_lab_channels_that_compare_reads() {
     assert_eq!(meta["test"].as_str(), Some("monotonic"));
     assert!(meta["sigma_v0_kpa"].as_f64().unwrap() > 100.0);
     // the model run (the scenario's own seed) against the "laboratory" (another packing)
-    let run = t.path().join("model");
-    sheardem_ok(&[
-        "run",
-        "scenarios/quick/shear_box/steel-box.toml",
-        "--out",
-        run.to_str().unwrap(),
-        "--quiet",
-    ]);
-    let out = sheardem_ok(&[
-        "compare",
-        "--measured",
-        lab.to_str().unwrap(),
-        "--simulated",
-        run.to_str().unwrap(),
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let v = run_and_compare(
+        &root().join("scenarios/quick/shear_box/steel-box.toml"),
+        &t.path().join("model"),
+        &lab,
+    );
     let e = v["error"].as_f64().unwrap();
     assert!(e > 0.0 && e < 1.0, "error {e}");
     for k in ["tau", "sigma_v", "ru"] {
@@ -208,7 +196,7 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     let t = tmp();
     let lab = t.path().join("lab.csv");
     let sc = "scenarios/quick/shear_box/steel-box.toml";
-    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.0);
+    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.0, 300);
     let cal = t.path().join("cal");
     let json = sheardem_ok(&[
         "calibrate",
@@ -507,21 +495,15 @@ fn hidden_effects_are_ranked_first_and_recovered() {
 fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() {
     let t = tmp();
     let sc = "scenarios/quick/shear_box/lab-box-wide.toml";
-    let lab = t.path().join("lab.csv");
-    sheardem_ok(&[
-        "synth",
+    let lab_csv = t.path().join("lab.csv");
+    synth_hidden(
         sc,
-        "--set",
+        &lab_csv,
         "effects.friction_schedule.enabled=true",
-        "--out",
-        lab.to_str().unwrap(),
-        "--noise",
-        "0.015",
-        "--points",
-        "200",
-        "--quiet",
-    ]);
-    let lab = lab.to_str().unwrap();
+        0.015,
+        200,
+    );
+    let lab = lab_csv.to_str().unwrap();
     let out = t.path().join("diag");
     let json = sheardem_ok(&[
         "diagnose",
@@ -585,27 +567,24 @@ fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() 
     // the next run starts from the calibrated scenario: run as it is written, it is the true
     // model on the model's own packing, and its error against the data is the floor
     let next = cal.join("calibrated.toml");
-    let run = t.path().join("next");
-    sheardem_ok(&[
-        "run",
-        next.to_str().unwrap(),
-        "--out",
-        run.to_str().unwrap(),
-        "--quiet",
-    ]);
-    let json = sheardem_ok(&[
-        "compare",
-        "--simulated",
-        run.to_str().unwrap(),
-        "--measured",
-        lab,
-        "--json",
-    ]);
-    let floor = serde_json::from_str::<serde_json::Value>(&json).unwrap()["error"]
+    match sheardem::scenario::load(&next, &[]).unwrap() {
+        sheardem::scenario::Scenario::Shear(s) => {
+            let on = &s.effects["friction_schedule"]["enabled"];
+            assert_eq!(on.as_bool(), Some(true), "{}", next.display());
+        }
+        _ => panic!("{} is not a simple-shear scenario", next.display()),
+    }
+    let floor = run_and_compare(&next, &t.path().join("next"), &lab_csv)["error"]
         .as_f64()
         .unwrap();
     eprintln!("error {before:.4} -> {after:.4}, floor {floor:.4}");
     assert!(after <= 1.5 * floor, "error {after}, floor {floor}");
+    // a switch has nothing to fit: the written scenario is the run calibrate scored (its
+    // consolidated specimen is the study's), so the two errors are one
+    assert!(
+        (after - floor).abs() <= 1e-12 * floor,
+        "calibrate {after}, its scenario run {floor}"
+    );
 
     // the report of the diagnosis: the ranking as bars, the friction schedule first
     sheardem_ok(&["report", out.to_str().unwrap(), "--measured", lab]);

@@ -85,9 +85,8 @@ pub fn expect_error(args: &[&str], needle: &str) {
 }
 
 /// Synthesise laboratory measurements of `scenario` into `out` with one hidden effect
-/// (`effects.NAME.PARAM=VALUE`) and relative `noise`.
-pub fn synth_hidden(scenario: &str, out: &Path, hidden: &str, noise: f64) {
-    let noise = noise.to_string();
+/// (`effects.NAME.PARAM=VALUE`), relative `noise` and `points` logged points.
+pub fn synth_hidden(scenario: &str, out: &Path, hidden: &str, noise: f64, points: usize) {
     sheardem_ok(&[
         "synth",
         scenario,
@@ -96,7 +95,30 @@ pub fn synth_hidden(scenario: &str, out: &Path, hidden: &str, noise: f64) {
         "--set",
         hidden,
         "--noise",
-        &noise,
+        &noise.to_string(),
+        "--points",
+        &points.to_string(),
         "--quiet",
     ]);
+}
+
+/// `sheardem run SCENARIO --out OUT`, then `compare --json` of that run against the
+/// measurements `lab`: the comparison's JSON.
+pub fn run_and_compare(scenario: &Path, out: &Path, lab: &Path) -> serde_json::Value {
+    sheardem_ok(&[
+        "run",
+        scenario.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let json = sheardem_ok(&[
+        "compare",
+        "--measured",
+        lab.to_str().unwrap(),
+        "--simulated",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    serde_json::from_str(&json).unwrap()
 }

@@ -1,5 +1,5 @@
 //! Force stage and whole step on the ringpack packing: contact forces over the Verlet list,
-//! the gather, and one full step (walls included).
+//! the gather (after the pair stage it finishes), and one full step (walls included).
 use criterion::{criterion_group, criterion_main, Criterion};
 use sheardem::engine::{force, BroadPhaseKind, Engine};
 use std::path::Path;
@@ -15,7 +15,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("pair_forces", |b| {
         b.iter(|| {
             force::pair_forces(
-                &world.particles,
+                &mut world.particles,
                 &mut engine.neighbours,
                 &world.interactions,
                 world.dt,
@@ -33,8 +33,17 @@ fn bench(c: &mut Criterion) {
             )
         })
     });
-    g.bench_function("gather", |b| {
-        b.iter(|| force::gather(&mut world.particles, &engine.neighbours, world.gravity, 0.0))
+    // the gather finishes the sums the pair stage begins, so it is timed after it
+    g.bench_function("pair_forces_then_gather", |b| {
+        b.iter(|| {
+            force::pair_forces(
+                &mut world.particles,
+                &mut engine.neighbours,
+                &world.interactions,
+                world.dt,
+            );
+            force::gather(&mut world.particles, &engine.neighbours, world.gravity, 0.0)
+        })
     });
     g.bench_function("whole_step", |b| {
         b.iter(|| engine.step(&mut world, &mut ()).unwrap())

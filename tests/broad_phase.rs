@@ -88,7 +88,7 @@ fn contact_history_survives_neighbour_list_rebuilds() {
         for _ in 0..50 {
             e.step(&mut w, &mut ()).unwrap();
         }
-        let before = e.neighbours.pair_history[0].ft;
+        let before = e.neighbours.pair_shear[0];
         assert!(before.norm() > 0.0);
         let builds = e.neighbours.builds;
         e.neighbours.invalidate();
@@ -99,7 +99,7 @@ fn contact_history_survives_neighbour_list_rebuilds() {
         let s = (0..e.neighbours.pi.len())
             .find(|&s| (e.neighbours.pi[s], e.neighbours.pj[s]) == (0, 1))
             .unwrap();
-        let after = e.neighbours.pair_history[s].ft;
+        let after = e.neighbours.pair_shear[s];
         // one more increment of k_s v dt on top of the carried force
         assert!(
             (after - before).norm() < 0.05 * before.norm(),

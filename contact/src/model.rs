@@ -91,6 +91,13 @@ impl ContactModel {
         Dashpot::coefficient(self.damping.normal_ratio, mass_eff, stiffness)
     }
 
+    /// Whether the rolling slot holds a law: without one, the rolling moment is zero and the
+    /// stored moment and the contact's mu_r are never read.
+    #[inline]
+    pub fn has_rolling(&self) -> bool {
+        !matches!(self.rolling, RollingModel::None)
+    }
+
     /// The tangential law's friction coefficient.
     pub fn tangential_friction(&self) -> f64 {
         use crate::tangential::TangentialLaw;

@@ -1,9 +1,12 @@
 //! The force stage: contact forces on every neighbour slot, then a gather per particle.
 //!
-//! Each slot is evaluated independently (in parallel) and writes only its own output. The
-//! gather then sums, for each particle, its slots in a fixed order (slots where it is the
-//! first body, then where it is the second, then its wall slots). No atomics, no locks, and
-//! the same floating-point sums for any number of threads.
+//! Sphere-sphere slots ([`pairs`](super::pairs)) are evaluated in parallel by runs of first
+//! particles, each particle summing its slots as first body as they are evaluated; wall slots
+//! are evaluated in parallel, each writing only its own output. The gather then adds, for
+//! each particle, its slots as second body and its wall slots. Every particle's sum has one
+//! fixed order (slots where it is the first body, then where it is the second, then its wall
+//! slots, each in list order): no atomics, no locks, and the same floating-point sums for any
+//! number of threads.
 use super::interactions::Interactions;
 use super::neighbours::{Neighbours, SlotContact, SlotForce};
 use super::particles::Particles;
@@ -21,89 +24,19 @@ const MIN_LEN: usize = 512;
 /// A wall contact point closer than this to an adjacent wall's solid is covered by it (m).
 pub const SEAM_TOLERANCE: f64 = 1e-9;
 
-/// Evaluate every particle-particle slot.
-pub fn pair_forces(p: &Particles, nb: &mut Neighbours, inter: &Interactions, dt: f64) {
-    let (pi, pj) = (&nb.pi, &nb.pj);
-    nb.pair_history
-        .par_iter_mut()
-        .zip(nb.pair_force.par_iter_mut())
-        .zip(nb.pair_contact.par_iter_mut())
-        .enumerate()
-        .with_min_len(super::grain(p.len(), nb.pi.len(), MIN_LEN))
-        .for_each(|(s, ((h, f), c))| {
-            let (i, j) = (pi[s] as usize, pj[s] as usize);
-            pair_force(p, inter, i, j, dt, h, f, c);
-        });
-}
+pub use super::pairs::pair_forces;
 
 /// Clear a slot that is not in contact. Most such slots were already clear: test before
 /// writing, so that they cost one read instead of a write of the whole slot. History is only
 /// ever held by a slot in contact at its last evaluation (rebuilds carry the output with the
 /// history), so the contact's overlap tells whether any of them needs clearing.
 #[inline]
-fn clear(h: &mut History, f: &mut SlotForce, c: &mut SlotContact) {
+fn clear<F: Default>(h: &mut History, f: &mut F, c: &mut SlotContact) {
     if c.overlap != 0.0 {
-        *f = SlotForce::default();
+        *f = F::default();
         *c = SlotContact::default();
         *h = History::default();
     }
-}
-
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn pair_force(
-    p: &Particles,
-    inter: &Interactions,
-    i: usize,
-    j: usize,
-    dt: f64,
-    h: &mut History,
-    f: &mut SlotForce,
-    sc: &mut SlotContact,
-) {
-    let d = p.pos[j] - p.pos[i];
-    let (ri, rj) = (p.radius[i], p.radius[j]);
-    let rs = ri + rj;
-    let dist2 = d.norm_squared();
-    if dist2 >= rs * rs {
-        clear(h, f, sc);
-        return;
-    }
-    let dist = dist2.sqrt();
-    // one division instead of three (nalgebra divides component by component)
-    let n = d * (1.0 / dist);
-    let overlap = rs - dist;
-    let (li, lj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
-    let vci = p.vel[i] + p.omega[i].cross(&(n * li));
-    let vcj = p.vel[j] - p.omega[j].cross(&(n * lj));
-    let (mi, mj) = (p.mass[i], p.mass[j]);
-    let ms = mi + mj;
-    // R* = ri rj / rs and m* = mi mj / ms with one division
-    let q = 1.0 / (rs * ms);
-    let kin = Kinematics {
-        normal: n,
-        overlap,
-        radius_eff: ri * rj * ms * q,
-        mass_eff: mi * mj * rs * q,
-        v_rel: vcj - vci,
-        w_rel: p.omega[j] - p.omega[i],
-        mu_r: inter.mu_r_mix.mix(p.mu_r[i], p.mu_r[j]),
-    };
-    let c = inter
-        .pair(p.material[i], p.material[j])
-        .evaluate(&kin, dt, h);
-    let nxt = n.cross(&c.tangential);
-    *f = SlotForce {
-        force: c.force,
-        torque_1: nxt * li + c.rolling_moment,
-        torque_2: nxt * lj - c.rolling_moment,
-    };
-    *sc = SlotContact {
-        overlap,
-        normal: c.normal,
-        tangential_sq: c.tangential.norm_squared(),
-        stiffness: c.stiffness,
-    };
 }
 
 /// Evaluate every particle-wall slot through Parry's contact query.
@@ -180,7 +113,9 @@ pub fn wall_forces(
         });
 }
 
-/// Sum slot outputs into particle forces and moments, add gravity and local damping.
+/// Finish the particle forces and moments that [`pair_forces`] began with each particle's
+/// slots as first body: add its slots as second body, then its wall slots (in list order),
+/// gravity and local damping. Call it once after each [`pair_forces`].
 pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: f64) {
     let n = p.len();
     let Particles {
@@ -197,13 +132,8 @@ pub fn gather(p: &mut Particles, nb: &Neighbours, gravity: Vec3, local_damping: 
         .enumerate()
         .with_min_len(super::grain(n, nb.i_start.len(), MIN_LEN))
         .for_each(|(i, (f, t))| {
-            let mut fs = Vec3::zeros();
-            let mut ts = Vec3::zeros();
-            for s in nb.i_start[i]..nb.i_start[i + 1] {
-                let o = &nb.pair_force[s as usize];
-                fs += o.force;
-                ts += o.torque_1;
-            }
+            // the first-body sums of `pair_forces`
+            let (mut fs, mut ts) = (*f, *t);
             for k in nb.j_start[i]..nb.j_start[i + 1] {
                 let o = &nb.pair_force[nb.j_slots[k as usize] as usize];
                 fs -= o.force;

@@ -7,7 +7,8 @@
 //! - [`interactions`]: the contact model of every material pair and every wall;
 //! - [`broad_phase`]: candidate pairs, through Parry's Bvh or a cell list;
 //! - [`neighbours`]: Verlet lists with skin and the contact history they carry;
-//! - [`force`]: the force stage (parallel, bit-identical for any thread count);
+//! - [`force`]: the force stage (parallel, bit-identical for any thread count), whose
+//!   sphere-sphere half is [`pairs`];
 //! - [`integrate`]: velocity Verlet for translation and rotation;
 //! - [`timestep`]: the critical timestep;
 //! - [`step`]: the [`Engine`] that runs all of it.
@@ -18,6 +19,7 @@ pub mod force;
 pub mod integrate;
 pub mod interactions;
 pub mod neighbours;
+pub mod pairs;
 pub mod particles;
 pub mod step;
 pub mod timestep;

@@ -19,9 +19,8 @@ use parry3d_f64::math::Pose;
 use parry3d_f64::query::QueryDispatcher;
 use parry3d_f64::shape::Ball;
 
-/// What one contact slot exerts, as the last force stage left it: the only part of a slot the
-/// gather reads, kept apart from [`SlotContact`] so that the gather's scattered reads (a
-/// particle's slots as second body lie all over the list) fetch 72 bytes a slot, not 104.
+/// What one sphere-wall slot exerts, as the last force stage left it: the only part of a slot
+/// the gather reads, kept apart from [`SlotContact`].
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SlotForce {
     /// Force on the first body (particle i) (N).
@@ -32,7 +31,39 @@ pub struct SlotForce {
     pub torque_2: Vec3,
 }
 
-/// How one contact slot touched at the last force stage.
+/// What one sphere-sphere slot exerts, as the last force stage left it, for the gather of its
+/// second particle: the force on the first particle (the second receives its opposite) and the
+/// moment on the second. The first particle's share is summed while its slots are evaluated
+/// (they lie together in the list), so only this half of a slot's output goes through memory
+/// to the gather's scattered reads: 48 bytes a slot.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairForce {
+    /// Force on the first particle (N).
+    pub force: Vec3,
+    /// Moment on the second particle (N m).
+    pub torque_2: Vec3,
+}
+
+/// How one sphere-sphere slot touched at the last force stage: a wall slot's
+/// [`SlotContact`] without the stiffness, which only the device's servos read.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct PairContact {
+    /// Overlap (m); 0 when the slot is not in contact.
+    pub overlap: f64,
+    /// Normal force magnitude (N).
+    pub normal: f64,
+    /// Squared tangential force magnitude (N^2); see [`PairContact::tangential`].
+    pub tangential_sq: f64,
+}
+
+impl PairContact {
+    /// Tangential force magnitude (N).
+    pub fn tangential(&self) -> f64 {
+        self.tangential_sq.sqrt()
+    }
+}
+
+/// How one sphere-wall slot touched at the last force stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SlotContact {
     /// Overlap (m); 0 when the slot is not in contact.
@@ -61,12 +92,15 @@ pub struct Neighbours {
     pub pi: Vec<u32>,
     /// Second particle of each pair slot (`pi < pj`).
     pub pj: Vec<u32>,
-    /// History of each pair slot.
-    pub pair_history: Vec<History>,
-    /// Force and moments of each pair slot.
-    pub pair_force: Vec<SlotForce>,
+    /// Stored shear force of each pair slot (the `ft` of its [`History`]).
+    pub pair_shear: Vec<Vec3>,
+    /// Stored rolling moment of each pair slot (the `mr` of its [`History`]), apart from the
+    /// shear force so that a model without rolling resistance never moves it through memory.
+    pub pair_rolling: Vec<Vec3>,
+    /// Force and second particle's moment of each pair slot.
+    pub pair_force: Vec<PairForce>,
     /// Contact state of each pair slot.
-    pub pair_contact: Vec<SlotContact>,
+    pub pair_contact: Vec<PairContact>,
     /// `i_start[p]..i_start[p+1]`: pair slots whose first particle is p.
     pub i_start: Vec<u32>,
     /// Pair slots ordered by second particle, ascending slot within a particle.
@@ -120,7 +154,8 @@ impl Neighbours {
             skin: _,
             pi,
             pj,
-            pair_history,
+            pair_shear,
+            pair_rolling,
             pair_force,
             pair_contact,
             i_start,
@@ -140,7 +175,13 @@ impl Neighbours {
         } = self;
         ListBytes {
             per_particle: b(ref_pos) + b(ref_radius) + b(i_start) + b(j_start) + b(w_start),
-            pairs: b(pi) + b(pj) + b(j_slots) + b(pair_history) + b(pair_force) + b(pair_contact),
+            pairs: b(pi)
+                + b(pj)
+                + b(j_slots)
+                + b(pair_shear)
+                + b(pair_rolling)
+                + b(pair_force)
+                + b(pair_contact),
             walls: b(wp)
                 + b(ww)
                 + b(wall_history)
@@ -250,7 +291,8 @@ impl Neighbours {
         let from = carried(|k| (self.pi[k], self.pj[k]), self.pi.len(), pairs);
         self.pi = pairs.iter().map(|p| p.0).collect();
         self.pj = pairs.iter().map(|p| p.1).collect();
-        self.pair_history = carry(&from, &self.pair_history);
+        self.pair_shear = carry(&from, &self.pair_shear);
+        self.pair_rolling = carry(&from, &self.pair_rolling);
         self.pair_force = carry(&from, &self.pair_force);
         self.pair_contact = carry(&from, &self.pair_contact);
         self.i_start = starts(&self.pi, n);
@@ -282,9 +324,8 @@ impl Neighbours {
 
     /// Forget every stored shear force and rolling moment (used between preparation stages).
     pub fn clear_history(&mut self) {
-        self.pair_history
-            .iter_mut()
-            .for_each(|h| *h = History::default());
+        self.pair_shear.fill(Vec3::zeros());
+        self.pair_rolling.fill(Vec3::zeros());
         self.wall_history
             .iter_mut()
             .for_each(|h| *h = History::default());

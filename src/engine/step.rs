@@ -216,7 +216,7 @@ impl Engine {
     fn forces(&mut self, world: &mut World) {
         let t = Instant::now();
         force::pair_forces(
-            &world.particles,
+            &mut world.particles,
             &mut self.neighbours,
             &world.interactions,
             world.dt,

@@ -1465,8 +1465,9 @@ fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::
 /// Format version of checkpoint files; a file of another version is refused. Bump it with
 /// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows; 4:
 /// a slot's force and its contact state are kept apart; 5: bodies keep their dashpot
-/// coefficient, servos whether they count it).
-pub const CHECKPOINT_FORMAT: u32 = 5;
+/// coefficient, servos whether they count it; 6: a pair slot keeps only its second particle's
+/// share of the output).
+pub const CHECKPOINT_FORMAT: u32 = 6;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).

@@ -147,7 +147,7 @@ fn elastic_frictionless_cloud_conserves_energy_over_1e5_steps() {
 }
 
 #[test]
-fn outputs_are_identical_for_one_and_two_threads_and_both_broad_phases() {
+fn outputs_are_identical_for_any_threads_broad_phase_and_skin() {
     let t = tmp();
     let sc = write(
         t.path(),
@@ -155,20 +155,41 @@ fn outputs_are_identical_for_one_and_two_threads_and_both_broad_phases() {
         &cloud_scenario(11, 0.004, "determinism"),
     );
     let mut outputs = Vec::new();
-    for (threads, bp) in [("1", "parry"), ("2", "parry"), ("2", "cells")] {
-        let out = t.path().join(format!("out-{threads}-{bp}"));
-        sheardem_ok(&[
-            "run",
-            sc.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--threads",
-            threads,
-            "--set",
-            &format!("simulation.broadphase={bp}"),
-            "--set",
-            "simulation.output_interval_s=1e-4",
-        ]);
+    // the last run's skin is a tenth of the default (0.1 x the smallest diameter): its lists
+    // hold fewer slots apart and are rebuilt far more often
+    let runs = [
+        ("1", "parry", None),
+        ("2", "parry", None),
+        ("2", "cells", None),
+        ("2", "parry", Some("6e-5")),
+    ];
+    let mut builds = Vec::new();
+    for (k, (threads, bp, skin)) in runs.into_iter().enumerate() {
+        let out = t.path().join(format!("out-{k}"));
+        let mut args = vec![
+            "run".to_string(),
+            sc.to_str().unwrap().to_string(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+            "--threads".into(),
+            threads.into(),
+            "--set".into(),
+            format!("simulation.broadphase={bp}"),
+            "--set".into(),
+            "simulation.output_interval_s=1e-4".into(),
+        ];
+        if let Some(s) = skin {
+            args.extend(["--set".into(), format!("simulation.skin_m={s}")]);
+        }
+        let args: Vec<&str> = args.iter().map(|a| a.as_str()).collect();
+        sheardem_ok(&args);
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(out.join("summary.json")).unwrap()).unwrap();
+        builds.push(
+            summary["neighbour_builds"]
+                .as_u64()
+                .expect("neighbour_builds"),
+        );
         outputs.push((
             std::fs::read(out.join("particles.csv")).unwrap(),
             std::fs::read(out.join("contacts.csv")).unwrap(),
@@ -177,6 +198,15 @@ fn outputs_are_identical_for_one_and_two_threads_and_both_broad_phases() {
     assert!(outputs[0].1.len() > 100, "the test needs contacts");
     assert!(outputs[0] == outputs[1], "1 and 2 threads differ");
     assert!(outputs[1] == outputs[2], "parry and cells differ");
+    assert!(
+        outputs[1] == outputs[3],
+        "a thinner skin changes the results"
+    );
+    let (a, b) = (builds[1], builds[3]);
+    assert!(
+        b > 2 * a,
+        "the thin skin should rebuild more often: {a} and {b} builds"
+    );
 }
 
 #[test]

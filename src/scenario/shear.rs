@@ -60,7 +60,7 @@ pub struct NumericsSpec {
     /// Largest allowed fraction of the critical timestep.
     #[serde(default = "safety")]
     pub dt_safety: f64,
-    /// Verlet skin (m); default a quarter of the mean radius.
+    /// Verlet skin (m); default a twentieth of the mean radius.
     pub skin_m: Option<f64>,
     /// `parry` or `cells`.
     #[serde(default = "bp")]

@@ -7,7 +7,7 @@ use std::path::Path;
 
 fn packing() -> (Vec<Vec3>, Vec<f64>) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/ringpack.xyzr");
-    let s = sheardem::bench::read_xyzr(&p).expect("ringpack.xyzr beside the repository");
+    let s = sheardem::bench::read_ringpack(&p).expect("ringpack.xyzr beside the repository");
     (
         s.iter().map(|x| x.0).collect(),
         s.iter().map(|x| x.1).collect(),

@@ -11,7 +11,7 @@ use std::path::Path;
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let spheres = sheardem::bench::read_xyzr(&root.join("../shared/bench/ringpack.xyzr"))
+    let spheres = sheardem::bench::read_ringpack(&root.join("../shared/bench/ringpack.xyzr"))
         .expect("ringpack.xyzr beside the repository");
     let Scenario::Shear(mut sc) =
         scenario::load(&root.join("scenarios/steel/A-1.toml"), &[]).expect("A-1 scenario")
@@ -36,9 +36,7 @@ fn bench(c: &mut Criterion) {
     let interactions = sc.contact.interactions(&built.materials, &wc).unwrap();
     let steel = &built.materials[built.particle_material as usize];
     let mut particles = Particles::default();
-    let mut sorted = spheres.clone();
-    sheardem::engine::particles::sort_spatially(&mut sorted, |s| s.0, 0.0096);
-    for (x, r) in &sorted {
+    for (x, r) in &spheres {
         particles.push(*x, *r, steel.density_kg_m3, built.particle_material);
     }
     let mut world = World {

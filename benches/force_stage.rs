@@ -6,7 +6,7 @@ use std::path::Path;
 
 fn bench(c: &mut Criterion) {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/ringpack.xyzr");
-    let spheres = sheardem::bench::read_xyzr(&p).expect("ringpack.xyzr beside the repository");
+    let spheres = sheardem::bench::read_ringpack(&p).expect("ringpack.xyzr beside the repository");
     let mut world = sheardem::bench::ringpack_world(&spheres).unwrap();
     let mut engine = Engine::new(BroadPhaseKind::Parry, 1e-3);
     engine.prime(&mut world);

@@ -97,6 +97,14 @@ pub fn read_xyzr(path: &Path) -> Result<Vec<(Vec3, f64)>> {
     Ok(out)
 }
 
+/// The benchmark's spheres as every timing of them uses them: read, then numbered along a
+/// Morton curve of cells about a diameter wide (as the generators number theirs).
+pub fn read_ringpack(path: &Path) -> Result<Vec<(Vec3, f64)>> {
+    let mut spheres = read_xyzr(path)?;
+    crate::engine::particles::sort_spatially(&mut spheres, |s| s.0, 0.0096);
+    Ok(spheres)
+}
+
 /// The benchmark's world: spheres at rest, cylinder, floor, gravity, dt = 1e-6 s.
 pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
     let steel = Material::new(199.936e9, 0.28, 7830.0)?;
@@ -157,8 +165,7 @@ pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
 
 /// Run the benchmark: load, prime (untimed), time `steps` steps.
 pub fn ringpack(path: &Path, steps: u64, kind: BroadPhaseKind, skin: f64) -> Result<BenchReport> {
-    let mut spheres = read_xyzr(path)?;
-    crate::engine::particles::sort_spatially(&mut spheres, |s| s.0, 0.0096);
+    let spheres = read_ringpack(path)?;
     let mut world = ringpack_world(&spheres)?;
     let mut engine = Engine::new(kind, skin);
     engine.prime(&mut world);

@@ -26,14 +26,14 @@ pub const SEAM_TOLERANCE: f64 = 1e-9;
 
 pub use super::pairs::pair_forces;
 
-/// Clear a slot that is not in contact. Most such slots were already clear: test before
+/// Clear a wall slot that is not in contact. Most such slots were already clear: test before
 /// writing, so that they cost one read instead of a write of the whole slot. History is only
 /// ever held by a slot in contact at its last evaluation (rebuilds carry the output with the
 /// history), so the contact's overlap tells whether any of them needs clearing.
 #[inline]
-fn clear<F: Default>(h: &mut History, f: &mut F, c: &mut SlotContact) {
+fn clear(h: &mut History, f: &mut SlotForce, c: &mut SlotContact) {
     if c.overlap != 0.0 {
-        *f = F::default();
+        *f = SlotForce::default();
         *c = SlotContact::default();
         *h = History::default();
     }

@@ -39,11 +39,18 @@ pub use walls::{Wall, WallId, WallSet};
 /// order).
 #[inline]
 pub(crate) fn grain(particles: usize, len: usize, piece: usize) -> usize {
-    if particles < SERIAL_PARTICLES || len < SERIAL_BELOW {
+    if serial(particles, len) {
         len.max(1)
     } else {
         piece
     }
+}
+
+/// Whether a loop of `len` items in a specimen of `particles` runs on the calling thread
+/// alone (see [`grain`]).
+#[inline]
+pub(crate) fn serial(particles: usize, len: usize) -> bool {
+    particles < SERIAL_PARTICLES || len < SERIAL_BELOW
 }
 
 /// Bytes a slice holds (its length times its element size): what the state's `bytes`

@@ -44,26 +44,7 @@ pub struct PairForce {
     pub torque_2: Vec3,
 }
 
-/// How one sphere-sphere slot touched at the last force stage: a wall slot's
-/// [`SlotContact`] without the stiffness, which only the device's servos read.
-#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct PairContact {
-    /// Overlap (m); 0 when the slot is not in contact.
-    pub overlap: f64,
-    /// Normal force magnitude (N).
-    pub normal: f64,
-    /// Squared tangential force magnitude (N^2); see [`PairContact::tangential`].
-    pub tangential_sq: f64,
-}
-
-impl PairContact {
-    /// Tangential force magnitude (N).
-    pub fn tangential(&self) -> f64 {
-        self.tangential_sq.sqrt()
-    }
-}
-
-/// How one sphere-wall slot touched at the last force stage.
+/// How one contact slot touched at the last force stage.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SlotContact {
     /// Overlap (m); 0 when the slot is not in contact.
@@ -100,7 +81,7 @@ pub struct Neighbours {
     /// Force and second particle's moment of each pair slot.
     pub pair_force: Vec<PairForce>,
     /// Contact state of each pair slot.
-    pub pair_contact: Vec<PairContact>,
+    pub pair_contact: Vec<SlotContact>,
     /// `i_start[p]..i_start[p+1]`: pair slots whose first particle is p.
     pub i_start: Vec<u32>,
     /// Pair slots ordered by second particle, ascending slot within a particle.

@@ -6,7 +6,7 @@
 //! and moment, where the gather goes on; only the second particle's share ([`PairForce`]) is
 //! written out, for the gather. No slot's output goes through memory twice.
 use super::interactions::Interactions;
-use super::neighbours::{Neighbours, PairContact, PairForce};
+use super::neighbours::{Neighbours, PairForce, SlotContact};
 use super::particles::Particles;
 use crate::Vec3;
 use contact::{History, Kinematics};
@@ -20,7 +20,7 @@ struct Slots<'a> {
     ft: &'a mut [Vec3],
     mr: &'a mut [Vec3],
     force: &'a mut [PairForce],
-    contact: &'a mut [PairContact],
+    contact: &'a mut [SlotContact],
 }
 
 /// Evaluate every particle-particle slot, and set each particle's force and moment to the sum
@@ -56,23 +56,19 @@ pub fn pair_forces(p: &mut Particles, nb: &mut Neighbours, inter: &Interactions,
     for c0 in (0..n).step_by(PARTICLE_CHUNK) {
         let c1 = (c0 + PARTICLE_CHUNK).min(n);
         let len = (i_start[c1] - i_start[c0]) as usize;
-        let (t0, t1) = std::mem::take(&mut ft).split_at_mut(len);
-        let (m0, m1) = std::mem::take(&mut mr).split_at_mut(len);
-        let (f0, f1) = std::mem::take(&mut f).split_at_mut(len);
-        let (k0, k1) = std::mem::take(&mut c).split_at_mut(len);
-        let (p0, p1) = std::mem::take(&mut fo).split_at_mut(c1 - c0);
-        let (q0, q1) = std::mem::take(&mut to).split_at_mut(c1 - c0);
-        (ft, mr, f, c, fo, to) = (t1, m1, f1, k1, p1, q1);
         let slots = Slots {
-            ft: t0,
-            mr: m0,
-            force: f0,
-            contact: k0,
+            ft: front(&mut ft, len),
+            mr: front(&mut mr, len),
+            force: front(&mut f, len),
+            contact: front(&mut c, len),
         };
-        pieces.push((c0, slots, p0, q0));
+        pieces.push((c0, slots, front(&mut fo, c1 - c0), front(&mut to, c1 - c0)));
     }
-    let serial = super::grain(n, pj.len(), 1) > 1;
-    let min_len = if serial { pieces.len().max(1) } else { 1 };
+    let min_len = if super::serial(n, pj.len()) {
+        pieces.len().max(1)
+    } else {
+        1
+    };
     let run = Run {
         pos,
         vel,
@@ -90,6 +86,13 @@ pub fn pair_forces(p: &mut Particles, nb: &mut Neighbours, inter: &Interactions,
         .into_par_iter()
         .with_min_len(min_len)
         .for_each(|(c0, mut slots, f, t)| run.particles(c0, &mut slots, f, t));
+}
+
+/// The first `len` items of `rest`, which keeps the others.
+fn front<'a, T>(rest: &mut &'a mut [T], len: usize) -> &'a mut [T] {
+    let (head, tail) = std::mem::take(rest).split_at_mut(len);
+    *rest = tail;
+    head
 }
 
 /// What the law reads of one particle.
@@ -166,7 +169,7 @@ impl Run<'_> {
                 slots.ft[l] = Vec3::zeros();
                 slots.mr[l] = Vec3::zeros();
                 slots.force[l] = PairForce::default();
-                slots.contact[l] = PairContact::default();
+                slots.contact[l] = SlotContact::default();
             }
             return None;
         }
@@ -212,11 +215,93 @@ impl Run<'_> {
             force: c.force,
             torque_2: nxt * lj - c.rolling_moment,
         };
-        slots.contact[l] = PairContact {
+        slots.contact[l] = SlotContact {
             overlap,
             normal: c.normal,
             tangential_sq: c.tangential.norm_squared(),
+            stiffness: c.stiffness,
         };
         Some([c.force, nxt * li + c.rolling_moment])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::engine::{BroadPhaseKind, Engine, Particles, World};
+    use crate::scenario::common::ContactSpec;
+    use crate::Vec3;
+    use contact::Material;
+
+    /// Two unequal spheres pressed together, sliding and spinning, with and without rolling
+    /// resistance: the pair stage and the gather must give them opposite forces and moments
+    /// that balance about the origin, (x1 - x2) x F1 + M1 + M2 = 0. A lever arm taken from
+    /// the wrong sphere (l_i for l_j) breaks the balance by (r_j - r_i) |n x F_t|: half the
+    /// largest moment here (measured).
+    #[test]
+    fn a_pair_contact_balances_forces_and_moments() {
+        for rolling in ["none", "rrlinear"] {
+            let steel = Material::new(200e9, 0.3, 7800.0).unwrap();
+            let mut p = Particles::default();
+            let (r1, r2) = (0.004, 0.006);
+            let n = Vec3::new(1.0, 0.5, -0.3).normalize();
+            p.push(Vec3::new(0.01, 0.02, 0.03), r1, 7800.0, 0);
+            p.push(
+                Vec3::new(0.01, 0.02, 0.03) + n * (r1 + r2 - 2e-5),
+                r2,
+                7800.0,
+                0,
+            );
+            p.vel[1] = Vec3::new(0.0, 0.3, 0.2);
+            p.omega[0] = Vec3::new(5.0, -2.0, 1.0);
+            p.omega[1] = Vec3::new(-1.0, 4.0, 3.0);
+            p.mu_r = vec![0.1, 0.3];
+            let spec = ContactSpec {
+                friction: 0.5,
+                rolling: rolling.into(),
+                ..ContactSpec::default()
+            };
+            let mut world = World {
+                particles: p,
+                walls: Default::default(),
+                interactions: spec.interactions(&[steel], &[]).unwrap(),
+                gravity: Vec3::zeros(),
+                dt: 1e-7,
+                time: 0.0,
+                steps: 0,
+                local_damping: 0.0,
+                glue_velocity: Vec::new(),
+            };
+            let mut engine = Engine::new(BroadPhaseKind::Parry, 1e-3);
+            // a few steps, so that the shear spring and the rolling moment have history
+            for _ in 0..20 {
+                engine.step(&mut world, &mut ()).unwrap();
+            }
+            let p = &world.particles;
+            let (f1, f2) = (p.force[0], p.force[1]);
+            assert!(f1.norm() > 100.0, "{rolling}: the spheres must press: {f1}");
+            assert!(
+                (f1 + f2).norm() <= 1e-12 * f1.norm(),
+                "{rolling}: {f1} and {f2}"
+            );
+            let tangential = f1 - n * f1.dot(&n);
+            assert!(
+                tangential.norm() > 1e-3 * f1.norm(),
+                "{rolling}: no sliding force"
+            );
+            let balance = (p.pos[0] - p.pos[1]).cross(&f1) + p.torque[0] + p.torque[1];
+            let scale = p.torque[0].norm().max(p.torque[1].norm());
+            assert!(scale > 0.0);
+            assert!(
+                balance.norm() <= 1e-9 * scale,
+                "{rolling}: moments off balance by {:e} of {scale:e}",
+                balance.norm()
+            );
+            let history = engine.neighbours.pair_rolling[0].norm();
+            assert_eq!(
+                history > 0.0,
+                rolling == "rrlinear",
+                "{rolling}: rolling moment {history}"
+            );
+        }
     }
 }

@@ -36,11 +36,9 @@ pub fn unbalanced_ratio(world: &World, nb: &Neighbours) -> f64 {
         .sum::<f64>()
         / p.len() as f64;
     let (mut sum, mut n) = (0.0, 0usize);
-    // pairs first, then walls
-    let touching = nb.pair_contact.iter().map(|o| (o.overlap, o.normal));
-    for (overlap, normal) in touching.chain(nb.wall_contact.iter().map(|o| (o.overlap, o.normal))) {
-        if overlap > 0.0 {
-            sum += normal;
+    for o in nb.pair_contact.iter().chain(nb.wall_contact.iter()) {
+        if o.overlap > 0.0 {
+            sum += o.normal;
             n += 1;
         }
     }

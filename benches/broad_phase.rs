@@ -6,8 +6,8 @@ use sheardem::Vec3;
 use std::path::Path;
 
 fn packing() -> (Vec<Vec3>, Vec<f64>) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/ringpack.xyzr");
-    let s = sheardem::bench::read_ringpack(&p).expect("ringpack.xyzr beside the repository");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data/ringpack.xyzr");
+    let s = sheardem::bench::read_ringpack(&p).expect("benches/data/ringpack.xyzr");
     (
         s.iter().map(|x| x.0).collect(),
         s.iter().map(|x| x.1).collect(),

@@ -11,8 +11,8 @@ use std::path::Path;
 
 fn bench(c: &mut Criterion) {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let spheres = sheardem::bench::read_ringpack(&root.join("../shared/bench/ringpack.xyzr"))
-        .expect("ringpack.xyzr beside the repository");
+    let spheres = sheardem::bench::read_ringpack(&root.join("benches/data/ringpack.xyzr"))
+        .expect("benches/data/ringpack.xyzr");
     let Scenario::Shear(mut sc) =
         scenario::load(&root.join("scenarios/steel/A-1.toml"), &[]).expect("A-1 scenario")
     else {

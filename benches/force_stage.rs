@@ -5,8 +5,8 @@ use sheardem::engine::{force, BroadPhaseKind, Engine};
 use std::path::Path;
 
 fn bench(c: &mut Criterion) {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shared/bench/ringpack.xyzr");
-    let spheres = sheardem::bench::read_ringpack(&p).expect("ringpack.xyzr beside the repository");
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/data/ringpack.xyzr");
+    let spheres = sheardem::bench::read_ringpack(&p).expect("benches/data/ringpack.xyzr");
     let mut world = sheardem::bench::ringpack_world(&spheres).unwrap();
     let mut engine = Engine::new(BroadPhaseKind::Parry, 1e-3);
     engine.prime(&mut world);

@@ -8,19 +8,21 @@
 #   CASES="sheardem:2 liggghts:2" benches/peers.sh
 #
 # Installs liggghts, lammps and openmpi-bin with apt-get when they are missing (needs root or
-# sudo and the Debian archive). The inputs are the peers' scripts in ../shared/bench
-# (ringpack.liggghts.in, ringpack.lammps.in; set-up in CONTRACT.md "Benchmark"). Every round
+# sudo and the Debian archive). The packing is benches/data/ringpack.xyzr, the peers' input
+# scripts are in benches/peers/ (ringpack.liggghts.in, ringpack.lammps.in, and xyzr2data.py,
+# which converts the packing to their data file). Every round
 # runs each case once, in turn, so a slow spell of the machine hits every code alike.
 # Writes target/peers/runs.tsv (one line per run) and prints the median table.
 set -u
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-BENCH="${BENCH:-$ROOT/../shared/bench}"
+PACKING="${PACKING:-$ROOT/benches/data/ringpack.xyzr}"
+PEERS="$ROOT/benches/peers"
 REPS="${REPS:-3}"
 CASES="${CASES:-sheardem:1 liggghts:1 lammps:1 sheardem:2 liggghts:2 lammps:2}"
 STEPS=2000
 OUT="$ROOT/target/peers"
 mkdir -p "$OUT"
-[ -f "$BENCH/ringpack.xyzr" ] || { echo "no $BENCH/ringpack.xyzr (set BENCH=...)"; exit 1; }
+[ -f "$PACKING" ] || { echo "no $PACKING (set PACKING=...)"; exit 1; }
 
 need=()
 case "$CASES" in *liggghts*) command -v liggghts >/dev/null || need+=(liggghts) ;; esac
@@ -39,8 +41,8 @@ BIN="$ROOT/target/release/sheardem"
 # the peers read ringpack.data, converted from the same packing
 WORK="$OUT/work"
 mkdir -p "$WORK"
-cp "$BENCH"/ringpack.liggghts.in "$BENCH"/ringpack.lammps.in "$WORK"/
-python3 "$BENCH/xyzr2data.py" "$BENCH/ringpack.xyzr" "$WORK/ringpack.data" >/dev/null || exit 1
+cp "$PEERS"/ringpack.liggghts.in "$PEERS"/ringpack.lammps.in "$WORK"/
+python3 "$PEERS/xyzr2data.py" "$PACKING" "$WORK/ringpack.data" >/dev/null || exit 1
 export OMP_NUM_THREADS=1
 MPI=(mpirun -np 2)
 [ "$(id -u)" = 0 ] && MPI=(mpirun --allow-run-as-root -np 2)
@@ -51,7 +53,7 @@ run_case() { # code procs rep
   local code=$1 np=$2 log="$OUT/$1-$2-$3.log" loop="nan" contacts="nan"
   case "$code" in
     sheardem)
-      "$BIN" bench ringpack --input "$BENCH/ringpack.xyzr" --steps $STEPS --threads "$np" --json >"$log" 2>&1
+      "$BIN" bench ringpack --input "$PACKING" --steps $STEPS --threads "$np" --json >"$log" 2>&1
       loop=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['wall_s'])" "$log" 2>/dev/null || echo nan)
       contacts=$(python3 -c "import json,sys; print(json.load(open(sys.argv[1]))['contacts'])" "$log" 2>/dev/null || echo nan) ;;
     liggghts | lammps)

@@ -1,9 +1,9 @@
 //! The `ringpack` benchmark (CONTRACT.md "Benchmark"): a settled bed of 10,636 chrome-steel
 //! spheres in a frictionless cylinder on a floor, Hertz-Mindlin with restitution 0.9, timed
-//! over N steps of 1e-6 s, the set-up of the LIGGGHTS and LAMMPS inputs in `shared/bench/`.
-use crate::device::parts::RingShape;
+//! over N steps of 1e-6 s, the set-up of the LIGGGHTS and LAMMPS inputs in `benches/peers/`.
 use crate::engine::{BroadPhaseKind, Engine, Particles, Wall, WallSet, World};
 use crate::scenario::common::{ContactSpec, WallContact};
+use crate::shapes::RingShape;
 use crate::Vec3;
 use anyhow::{bail, Context, Result};
 use contact::Material;

@@ -5,6 +5,8 @@
 //!
 //! - [`scenario`]: TOML scenario files, strict, with `--set` overrides;
 //! - [`specimen`]: which grains (radius, rolling resistance) and where they start;
+//! - [`shapes`]: the parts' shapes (cap disc, ring, plane, box wall) for Parry, and the
+//!   dispatcher of sphere-part contact queries;
 //! - [`device`]: a library of rigid parts (planes, caps, rings, boxes) as Parry shapes and the
 //!   kinematic bodies that carry them, with their servos;
 //! - [`engine`]: particles, walls, broad phase, contacts, force stage, integration, one step;
@@ -33,6 +35,7 @@ pub mod output;
 pub mod protocol;
 pub mod report;
 pub mod scenario;
+pub mod shapes;
 pub mod specimen;
 pub mod table;
 

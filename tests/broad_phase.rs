@@ -1,7 +1,7 @@
 //! Both broad phases find the same pairs; contact history survives list rebuilds; walls go
 //! through Parry's query dispatcher.
-use sheardem::device::parts::{dispatcher, RingShape};
 use sheardem::engine::broad_phase::{BroadPhase, CellList, ParryBvh};
+use sheardem::shapes::{dispatcher, RingShape};
 use sheardem::Vec3;
 
 fn cloud(n: usize, seed: u64) -> (Vec<Vec3>, Vec<f64>) {

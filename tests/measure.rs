@@ -177,11 +177,8 @@ fn fabric_of_a_simple_cubic_lattice_is_exactly_isotropic() {
 #[test]
 fn fabric_of_a_random_packing_is_near_isotropic() {
     // the settled benchmark bed: 10,636 spheres poured into a cylinder
-    let path = format!(
-        "{}/../shared/bench/ringpack.xyzr",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let text = std::fs::read_to_string(path).unwrap();
+    let path = crate::common::root().join("benches/data/ringpack.xyzr");
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let mut pos = Vec::new();
     let mut rad = Vec::new();
     for line in text.lines().skip(1) {

@@ -3,11 +3,8 @@ use crate::common::*;
 
 #[test]
 fn ringpack_bench_runs_and_counts_the_peers_contacts() {
-    let input = root().join("../shared/bench/ringpack.xyzr");
-    if !input.exists() {
-        eprintln!("skipped: {} not present", input.display());
-        return;
-    }
+    let input = root().join("benches/data/ringpack.xyzr");
+    assert!(input.exists(), "{} is missing", input.display());
     for bp in ["parry", "cells"] {
         let out = sheardem_ok(&[
             "bench",

@@ -1,7 +1,6 @@
-//! The device: a library of rigid parts and the kinematic bodies that carry them.
+//! The device: rigid parts (the shapes of [`crate::shapes`] as walls) and the kinematic
+//! bodies that carry them.
 //!
-//! - [`parts`]: Parry shapes (plane, cap disc, ring, box wall) and the query dispatcher that
-//!   gives overlap and normal for a sphere against any of them;
 //! - [`body`]: kinematic bodies with a drive per axis (fixed, velocity, equation of motion,
 //!   servo); they move the walls;
 //! - [`servo`]: PFC and PID servo laws;
@@ -10,7 +9,6 @@
 //!   parts.
 
 pub mod body;
-pub mod parts;
 pub mod servo;
 pub mod shear_box;
 pub mod stacked_ring;

@@ -5,9 +5,9 @@
 //! gravel device: 5/6). Thin rings are stacked between them. The top cap's face starts at the
 //! top of the stack and moves down inside the topmost ring during consolidation.
 use super::body::{Bodies, Drive};
-use super::parts::{DiscShape, RingShape};
 use super::Device;
 use crate::engine::{Wall, WallId, WallSet};
+use crate::shapes::{DiscShape, RingShape};
 use anyhow::{bail, Result};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;

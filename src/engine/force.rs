@@ -11,7 +11,7 @@ use super::interactions::Interactions;
 use super::neighbours::{Neighbours, SlotContact, SlotForce};
 use super::particles::Particles;
 use super::walls::WallSet;
-use crate::device::parts::dispatcher;
+use crate::shapes::dispatcher;
 use crate::Vec3;
 use contact::{History, Kinematics};
 use parry3d_f64::math::{Pose, Vector};
@@ -21,8 +21,7 @@ use rayon::prelude::*;
 
 const MIN_LEN: usize = 512;
 
-/// A wall contact point closer than this to an adjacent wall's solid is covered by it (m).
-pub const SEAM_TOLERANCE: f64 = 1e-9;
+use super::walls::SEAM_TOLERANCE;
 
 pub use super::pairs::pair_forces;
 

@@ -9,9 +9,8 @@
 //! with it: a slot holds history only while its output says it is in contact, which lets the
 //! force stage skip the history of slots that stay apart.
 use super::broad_phase::BroadPhase;
-use super::force::SEAM_TOLERANCE;
-use super::walls::WallSet;
-use crate::device::parts::dispatcher;
+use super::walls::{WallSet, SEAM_TOLERANCE};
+use crate::shapes::dispatcher;
 use crate::Vec3;
 use contact::History;
 use parry3d_f64::bounding_volume::BoundingVolume;

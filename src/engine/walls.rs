@@ -98,6 +98,9 @@ impl Wall {
     }
 }
 
+/// A wall contact point closer than this to an adjacent wall's solid is covered by it (m).
+pub const SEAM_TOLERANCE: f64 = 1e-9;
+
 /// All walls of a simulation, addressed by [`WallId`].
 #[derive(Clone, Default)]
 pub struct WallSet {
@@ -133,5 +136,22 @@ impl WallSet {
             .iter()
             .position(|w| w.name == name)
             .map(|i| WallId(i as u16))
+    }
+    /// Unit normal from a sphere (centre, radius) towards wall `w`, through the same Parry
+    /// query as the force stage (outputs only: the force stage does not keep normals); None
+    /// when they do not touch.
+    pub fn normal_towards(&self, w: u16, centre: Vec3, radius: f64) -> Option<Vec3> {
+        use parry3d_f64::math::{Pose, Vector};
+        use parry3d_f64::query::QueryDispatcher;
+        let wall = &self.walls[w as usize];
+        let pos12 = wall.pose.inv_mul(&Pose::from_translation(Vector::new(
+            centre.x, centre.y, centre.z,
+        )));
+        let ball = parry3d_f64::shape::Ball::new(radius);
+        let c = crate::shapes::dispatcher()
+            .contact(&pos12, wall.shape.as_ref(), &ball, 0.0)
+            .ok()??;
+        let nw = wall.pose.rotation * c.normal1;
+        Some(-Vec3::new(nw.x, nw.y, nw.z))
     }
 }

@@ -113,7 +113,7 @@ pub fn contacts(world: &World, nb: &Neighbours) -> Vec<Contact> {
             continue;
         }
         let i = nb.wp[k] as usize;
-        let Some(n) = super::stress::wall_normal(world, i, nb.ww[k]) else {
+        let Some(n) = world.walls.normal_towards(nb.ww[k], p.pos[i], p.radius[i]) else {
             continue;
         };
         let l = n * (p.radius[i] - 0.5 * c.overlap);

@@ -1,4 +1,6 @@
-//! Device parts as Parry shapes, and the dispatcher that answers sphere-part contact queries.
+//! The shapes of the device's parts as Parry shapes, and the dispatcher that answers
+//! sphere-part contact queries: geometry only, below the engine (which queries walls of
+//! these shapes) and the device (which builds its parts from them).
 //!
 //! - a plane is Parry's `HalfSpace` (the free-form scenario's walls, box walls);
 //! - a ring is [`RingShape`], a hollow cylinder band, a custom Parry shape;

@@ -87,6 +87,30 @@ enum Command {
         #[command(flatten)]
         voice: Voice,
     },
+    /// Prepare and consolidate a simple-shear specimen, without shearing it: writes
+    /// consolidation.csv, prepare.json (void ratio, tries, the radius expansion's peak speed
+    /// and kinetic energy) and checkpoints/consolidated.ckpt, which `run --resume` on the same
+    /// directory shears.
+    ///
+    /// Example: sheardem prepare scenarios/quick/steel/A-1.toml --seed 7 --out out/A-1-s7
+    Prepare {
+        #[command(flatten)]
+        model: Model,
+        /// Output directory (default: out/<scenario name>).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Packing seed (default: the scenario's).
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Worker threads (default: all cores).
+        #[arg(long)]
+        threads: Option<usize>,
+        /// Overwrite a non-empty output directory.
+        #[arg(long)]
+        force: bool,
+        #[command(flatten)]
+        voice: Voice,
+    },
     /// Run a scenario and write only what a laboratory would have measured (strain, shear
     /// stress, vertical stress, r_u, time, cycle), resampled like a logger, with optional
     /// relative noise, from a packing seed of its own; FILE.json holds the metadata.
@@ -178,7 +202,7 @@ enum Command {
     },
     /// Time N steps from a given packing (CONTRACT.md "Benchmark").
     ///
-    /// Example: sheardem bench ringpack --input ../shared/bench/ringpack.xyzr --steps 2000
+    /// Example: sheardem bench ringpack --input benches/data/ringpack.xyzr --steps 2000
     Bench {
         /// Benchmark name: ringpack.
         name: String,
@@ -215,7 +239,9 @@ fn main() -> ExitCode {
     // The whole command runs inside the worker pool, so that each parallel section of a step
     // starts on a worker instead of being handed over from the main thread.
     let threads = match &cli.command {
-        Command::Run { threads, .. } | Command::Bench { threads, .. } => *threads,
+        Command::Run { threads, .. }
+        | Command::Prepare { threads, .. }
+        | Command::Bench { threads, .. } => *threads,
         Command::Diagnose { lab } | Command::Calibrate { lab, .. } => lab.threads,
         Command::Effects { .. } | Command::Compare { .. } | Command::Report { .. } => Some(1),
         Command::Synth { .. } => None,
@@ -324,6 +350,82 @@ fn run(cli: Cli) -> Result<()> {
                         );
                     }
                 }
+            }
+            Ok(())
+        }
+        Command::Prepare {
+            model: Model {
+                scenario: path,
+                set,
+            },
+            out,
+            seed,
+            threads: _,
+            force,
+            voice: Voice { json, quiet },
+        } => {
+            let Scenario::Shear(mut s) = scenario::load(&path, &set)? else {
+                bail!("{}: prepare needs a simple_shear scenario", path.display());
+            };
+            sheardem::protocol::shear_test::prepare_scenario(&mut s)?;
+            let dir = out.unwrap_or_else(|| default_out(&path));
+            sheardem::output::prepare_dir(&dir, force)?;
+            let seed = seed.unwrap_or(s.seed);
+            let fingerprint = s.consolidation_fingerprint(seed);
+            let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+            let mut progress = sheardem::protocol::progress::Progress::new(quiet || json);
+            let specimen = sheardem::protocol::consolidate::consolidate(
+                *s,
+                &scenario_dir,
+                Some(seed),
+                &mut progress,
+            )?;
+            specimen.save(
+                &dir.join("checkpoints").join("consolidated.ckpt"),
+                &fingerprint,
+            )?;
+            specimen.write_consolidation(&dir)?;
+            let summary = specimen.summary();
+            let text = serde_json::to_string_pretty(&summary)?;
+            sheardem::output::write_atomic(&dir.join("prepare.json"), text.as_bytes())?;
+            if json {
+                println!("{}", serde_json::to_string(&summary)?);
+            } else {
+                let x = &summary.expansion;
+                println!(
+                    "{}: {} (seed {})",
+                    path.display(),
+                    summary.title,
+                    summary.seed
+                );
+                println!(
+                    "  {} spheres; consolidated to {:.1} kPa, e = {:.4}{}, H = {:.2} mm (preparation friction {:.3}, {} tries)",
+                    summary.particles,
+                    summary.sigma_v_kpa,
+                    summary.void_ratio_consolidated,
+                    summary
+                        .void_ratio_target
+                        .map_or(String::new(), |t| format!(" (target {t:.3})")),
+                    summary.height_m * 1e3,
+                    summary.preparation_friction,
+                    summary.preparation_tries
+                );
+                println!(
+                    "  radius expansion: {} steps ({} paused), peak speed {:.2} m/s, peak kinetic energy {:.3e} J",
+                    x.steps, x.paused_steps, x.peak_speed_m_s, x.peak_kinetic_j
+                );
+                for w in &summary.warnings {
+                    println!("  warning: {w}");
+                }
+                let again: String = set.iter().map(|s| format!(" --set {s}")).collect();
+                println!(
+                    "  {} steps in {:.1} s; outputs in {}\n  shear it: sheardem run {} --out {} --seed {seed}{again} --resume",
+                    summary.steps,
+                    summary.wall_s,
+                    dir.display(),
+                    path.display(),
+                    dir.display()
+                );
             }
             Ok(())
         }
@@ -451,6 +553,19 @@ fn run(cli: Cli) -> Result<()> {
                     );
                     println!("      {}", r.why);
                 }
+                for f in &d.failed_runs {
+                    let instead = f
+                        .replaced_by
+                        .as_ref()
+                        .map_or(String::new(), |r| format!(" (replaced by {r})"));
+                    println!("  run {} failed{instead}: {}", f.run, f.error);
+                }
+                if d.reused_runs > 0 {
+                    println!(
+                        "  {} runs reused from an earlier diagnosis in this directory",
+                        d.reused_runs
+                    );
+                }
                 println!("  runs and diagnose.json in {}", study.work.display());
             }
             Ok(())
@@ -470,15 +585,15 @@ fn run(cli: Cli) -> Result<()> {
                         .iter()
                         .map(|(k, v)| format!("{k} = {v:.4}"))
                         .collect();
-                    println!(
-                        "  {:<30} error {:.4}",
-                        if p.is_empty() {
-                            "(as it is)".to_string()
-                        } else {
-                            p.join(", ")
-                        },
-                        it.error
-                    );
+                    let label = if p.is_empty() {
+                        "(as it is)".to_string()
+                    } else {
+                        p.join(", ")
+                    };
+                    match &it.failed {
+                        Some(why) => println!("  {label:<30} failed: {why}"),
+                        None => println!("  {label:<30} error {:.4}", it.error),
+                    }
                 }
             })?;
             sheardem::output::write_atomic(

@@ -1,6 +1,7 @@
 //! Integration tests of the sheardem crate and binary, one module per subject.
 mod common;
 
+mod any_seed;
 mod bad_input;
 mod broad_phase;
 mod device;
@@ -14,3 +15,4 @@ mod report;
 mod restart;
 mod ringpack;
 mod specimen;
+mod study_faults;

@@ -212,7 +212,7 @@ fn cyclic_loose_gravel_liquefies() {
         ru_max(r)
     );
     let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
-    // the seed: 4 to 7 cycles; the quick twin at e = 0.7436 takes 5
+    // the seed: 4 to 7 cycles; the quick twin at e = 0.7410 takes 4 (seed 1)
     assert!((3..=8).contains(&n), "liquefied in {n} cycles");
     let last = r.shear.last().unwrap();
     assert!(f(last, "gamma_pct").abs() >= 3.75 - 1e-9);

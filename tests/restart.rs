@@ -122,7 +122,7 @@ fn damaged_or_foreign_checkpoints_are_refused() {
     assert!(
         err.contains(&format!(
             "checkpoint format 2, this build reads format {}",
-            sheardem::protocol::shear_test::CHECKPOINT_FORMAT
+            sheardem::protocol::checkpoint::CHECKPOINT_FORMAT
         )),
         "{err}"
     );
@@ -243,4 +243,37 @@ fn killed_in_every_stage_resumes_from_the_newest_checkpoint() {
     for (k, (x, y)) in files(&whole).iter().zip(files(&killed)).enumerate() {
         assert!(*x == y, "output {k} differs from the uninterrupted run");
     }
+}
+
+#[test]
+fn a_prepared_specimen_shears_to_the_same_bytes_as_a_whole_run() {
+    let t = tmp();
+    let seed = ["--seed", "3", "--set", "shear.target_strain_pct=0.5"];
+    let whole = t.path().join("whole");
+    let mut args = vec!["run", SCENARIO, "--out", whole.to_str().unwrap(), "--quiet"];
+    args.extend_from_slice(&seed);
+    sheardem_ok(&args);
+    let prepared = t.path().join("prepared");
+    let mut args = vec![
+        "prepare",
+        SCENARIO,
+        "--out",
+        prepared.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend_from_slice(&seed);
+    let said = sheardem_ok(&args);
+    assert!(said.contains("--resume"), "{said}");
+    assert!(!prepared.join("shear.csv").exists());
+    let mut args = vec![
+        "run",
+        SCENARIO,
+        "--out",
+        prepared.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+    ];
+    args.extend_from_slice(&seed);
+    sheardem_ok(&args);
+    assert!(files(&whole) == files(&prepared), "outputs differ");
 }

@@ -16,8 +16,11 @@ use std::collections::BTreeMap;
 pub struct Iteration {
     /// Parameters.
     pub params: BTreeMap<String, f64>,
-    /// Error.
+    /// Error (infinite, null in JSON, for a run that failed).
     pub error: f64,
+    /// Why the run failed, if it did: the search goes on without it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed: Option<String>,
 }
 
 /// The calibration.
@@ -63,6 +66,7 @@ pub fn calibrate(
     let mut history = vec![Iteration {
         params: BTreeMap::new(),
         error: base.error,
+        failed: None,
     }];
     report(&history[0]);
     // runs of one round go in parallel; they enter the history in order
@@ -88,9 +92,14 @@ pub fn calibrate(
         );
         let mut out = Vec::new();
         for (m, e) in params.into_iter().zip(scored) {
+            let (error, failed) = match e {
+                Ok(e) => (e, None),
+                Err(e) => (f64::INFINITY, Some(format!("{e:#}"))),
+            };
             let it = Iteration {
                 params: m,
-                error: e?,
+                error,
+                failed,
             };
             report(&it);
             out.push(it.error);
@@ -100,7 +109,7 @@ pub fn calibrate(
     };
     let Some(p) = info.params.first() else {
         eval(&[None], &mut history)?;
-        return Ok(finish(effect, history));
+        return finish(effect, history);
     };
     let lo0 = p.default.unwrap_or(p.min).max(p.min);
     // a parameter whose range spans many decades of its probe (a stiffness, a force) is
@@ -160,22 +169,30 @@ pub fn calibrate(
         left -= round.len();
         tried.extend(round.into_iter().zip(errors));
     }
-    Ok(finish(effect, history))
+    finish(effect, history)
 }
 
 /// The best run with the effect (the history's first entry is the run without it): its
-/// parameters and error, beside the error without the effect.
-fn finish(effect: &str, history: Vec<Iteration>) -> Calibration {
-    let best = history[1..]
+/// parameters and error, beside the error without the effect. Fails when every run with the
+/// effect failed.
+fn finish(effect: &str, history: Vec<Iteration>) -> Result<Calibration> {
+    let Some(best) = history[1..]
         .iter()
+        .filter(|it| it.failed.is_none())
         .min_by(|a, b| a.error.total_cmp(&b.error))
-        .expect("at least one run with the effect")
-        .clone();
-    Calibration {
+        .cloned()
+    else {
+        let why: Vec<String> = history[1..]
+            .iter()
+            .filter_map(|it| it.failed.as_ref().map(|f| format!("{:?}: {f}", it.params)))
+            .collect();
+        bail!("every run with {effect} failed: {}", why.join("; "));
+    };
+    Ok(Calibration {
         effect: effect.into(),
         params: best.params,
         error_before: history[0].error,
         error_after: best.error,
         history,
-    }
+    })
 }

@@ -11,7 +11,7 @@
 //! consolidated specimen when the effect acts only during shear.
 use super::probe::{Scored, Study};
 use crate::effects::EffectInfo;
-use anyhow::Result;
+use anyhow::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -44,6 +44,21 @@ pub struct Diagnosis {
     pub unexplained: Vec<String>,
     /// Verdict in words.
     pub verdict: String,
+    /// Runs that failed, with their errors (a failed scatter packing names its replacement).
+    pub failed_runs: Vec<FailedRun>,
+    /// Runs taken from an earlier diagnosis in the same output directory.
+    pub reused_runs: usize,
+}
+
+/// A run of the diagnosis that failed.
+#[derive(Debug, Clone, Serialize)]
+pub struct FailedRun {
+    /// Its sub-folder.
+    pub run: String,
+    /// The error.
+    pub error: String,
+    /// The run that took its place (another packing seed), if any.
+    pub replaced_by: Option<String>,
 }
 
 /// Minimum inside [lo, hi] of the parabola through the three points of lowest error among
@@ -117,6 +132,11 @@ enum Job {
 /// Seed offsets of the two extra packings that measure the scatter between packings.
 const SCATTER_SEEDS: [u64; 2] = [7919, 15838];
 
+/// Further packing seeds tried in place of a scatter packing that fails (its seed plus
+/// multiples of this), at most [`REPLACEMENTS`] of them.
+const REPLACEMENT_STRIDE: u64 = 104_729;
+const REPLACEMENTS: u64 = 3;
+
 /// How many of the best parametric candidates get one more run at their estimate.
 const REFINED: usize = 3;
 
@@ -139,13 +159,91 @@ fn run_jobs(study: &Study, jobs: &[Job]) -> Vec<Result<Scored>> {
     )
 }
 
-/// Run more probes of effects already probed, adding them to their runs.
-fn probe_more(study: &Study, jobs: &[Job], by_effect: &mut BTreeMap<String, Vec<ProbeRun>>) {
+/// Run more probes of effects already probed, adding them to their runs; a probe that fails
+/// is reported in `failed`.
+fn probe_more(
+    study: &Study,
+    jobs: &[Job],
+    by_effect: &mut BTreeMap<String, Vec<ProbeRun>>,
+    failed: &mut Vec<FailedRun>,
+) {
     for (job, r) in jobs.iter().zip(run_jobs(study, jobs)) {
-        if let (Job::Probe(effect, params, _), Ok(s)) = (job, r) {
-            by_effect.get_mut(effect).unwrap().push((params.clone(), s));
+        let Job::Probe(effect, params, tag) = job else {
+            continue;
+        };
+        match r {
+            Ok(s) => by_effect.get_mut(effect).unwrap().push((params.clone(), s)),
+            Err(e) => failed.push(FailedRun {
+                run: tag.clone(),
+                error: format!("{e:#}"),
+                replaced_by: None,
+            }),
         }
     }
+}
+
+/// The scatter packings: `first` holds the runs of the packings `seeds`; one that failed is
+/// replaced by another packing seed (up to [`REPLACEMENTS`] tries), and the failure is
+/// reported in `failed`. Fails only when no packing besides the model's could be run.
+fn scatter_packings(
+    study: &Study,
+    seeds: &[u64],
+    first: Vec<Result<Scored>>,
+    failed: &mut Vec<FailedRun>,
+) -> Result<Vec<Scored>> {
+    let mut done = Vec::new();
+    // (the packing's own seed, the seed last tried, its error)
+    let mut pending: Vec<(u64, u64, anyhow::Error)> = Vec::new();
+    for (seed, r) in seeds.iter().zip(first) {
+        match r {
+            Ok(s) => done.push(s),
+            Err(e) => pending.push((*seed, *seed, e)),
+        }
+    }
+    for k in 1..=REPLACEMENTS {
+        if pending.is_empty() {
+            break;
+        }
+        let jobs: Vec<Job> = pending
+            .iter()
+            .map(|p| Job::Packing(p.0.wrapping_add(k * REPLACEMENT_STRIDE)))
+            .collect();
+        let runs = run_jobs(study, &jobs);
+        let mut still = Vec::new();
+        for ((own, last, e), (job, r)) in pending.into_iter().zip(jobs.iter().zip(runs)) {
+            let Job::Packing(next) = *job else {
+                unreachable!("only packings are replaced")
+            };
+            failed.push(FailedRun {
+                run: format!("packing-{last}"),
+                error: format!("{e:#}"),
+                replaced_by: Some(format!("packing-{next}")),
+            });
+            match r {
+                Ok(s) => done.push(s),
+                Err(e) => still.push((own, next, e)),
+            }
+        }
+        pending = still;
+    }
+    for (_, last, e) in pending {
+        failed.push(FailedRun {
+            run: format!("packing-{last}"),
+            error: format!("{e:#}"),
+            replaced_by: None,
+        });
+    }
+    if done.is_empty() {
+        anyhow::bail!(
+            "no packing besides the model's could be run to measure the scatter between packings: {}",
+            failed
+                .iter()
+                .map(|f| format!("{}: {}", f.run, f.error))
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+    }
+    Ok(done)
 }
 
 /// Rounds of [`reach_out`] at most, each four times further than the last.
@@ -160,6 +258,7 @@ fn reach_out(
     candidates: &[EffectInfo],
     e0: f64,
     by_effect: &mut BTreeMap<String, Vec<ProbeRun>>,
+    failed: &mut Vec<FailedRun>,
 ) {
     for round in 1..=REACH_ROUNDS {
         let mut jobs = Vec::new();
@@ -185,7 +284,7 @@ fn reach_out(
         if jobs.is_empty() {
             return;
         }
-        probe_more(study, &jobs, by_effect);
+        probe_more(study, &jobs, by_effect, failed);
     }
 }
 
@@ -213,6 +312,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             .iter()
             .map(|o| Job::Packing(seed.wrapping_add(*o))),
     );
+    // (the baseline and these packings come first in the results)
     for info in &candidates {
         if info.params.is_empty() {
             jobs.push(Job::Probe(
@@ -234,12 +334,18 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     let mut results = run_jobs(study, &jobs).into_iter();
-    let base = results.next().unwrap()?;
-    let packings = [
-        base.clone(),
-        results.next().unwrap()?,
-        results.next().unwrap()?,
-    ];
+    let base = results
+        .next()
+        .unwrap()
+        .context("the baseline run (the scenario as it is, on the model's packing) failed")?;
+    let seeds: Vec<u64> = SCATTER_SEEDS
+        .iter()
+        .map(|o| seed.wrapping_add(*o))
+        .collect();
+    let first: Vec<Result<Scored>> = seeds.iter().map(|_| results.next().unwrap()).collect();
+    let mut failed = Vec::new();
+    let mut packings = vec![base.clone()];
+    packings.extend(scatter_packings(study, &seeds, first, &mut failed)?);
     let mut pairs = Vec::new();
     for i in 0..packings.len() {
         for j in i + 1..packings.len() {
@@ -249,7 +355,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     let scatter = pairs.iter().sum::<f64>() / pairs.len() as f64;
     let mut by_effect: BTreeMap<String, Vec<ProbeRun>> = BTreeMap::new();
     let mut not_applicable: BTreeMap<String, String> = BTreeMap::new();
-    for (job, r) in jobs.into_iter().skip(3).zip(results) {
+    for (job, r) in jobs.into_iter().skip(1 + seeds.len()).zip(results) {
         let Job::Probe(effect, params, _) = job else {
             unreachable!("probes follow the baseline and the packings")
         };
@@ -262,7 +368,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     let e0 = base.error;
-    reach_out(study, &candidates, e0, &mut by_effect);
+    reach_out(study, &candidates, e0, &mut by_effect, &mut failed);
     // the scenario's own value of each parameter is where the baseline stands: the
     // parameter's default, or a probe whose run is the baseline's own (a cap friction probed
     // at the scenario's value); such an effect gets one more probe, at a quarter of it
@@ -341,7 +447,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         })
         .collect();
     second.extend(extra);
-    probe_more(study, &second, &mut by_effect);
+    probe_more(study, &second, &mut by_effect, &mut failed);
     // the effects probed once more run at their estimate too
     let mut third = Vec::new();
     for info in &candidates {
@@ -360,7 +466,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             }
         }
     }
-    probe_more(study, &third, &mut by_effect);
+    probe_more(study, &third, &mut by_effect, &mut failed);
     let mut ranking = Vec::new();
     for info in &candidates {
         if let Some(why) = not_applicable.get(info.name) {
@@ -473,6 +579,8 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         ranking,
         unexplained,
         verdict,
+        failed_runs: failed,
+        reused_runs: study.reused(),
     })
 }
 

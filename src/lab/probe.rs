@@ -14,6 +14,10 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
+/// The file in a study run's folder that says what the run was: a run whose file matches is
+/// reused when the study runs again into the same output directory.
+const RUN_KEY: &str = "run.key";
+
 /// What every probe of one study shares.
 pub struct Study {
     /// The scenario as written (its own effects not yet configured).
@@ -34,6 +38,8 @@ pub struct Study {
     /// catalogue, a calibration after a diagnosis, or the same study against other
     /// measurements ([`Study::with_measured`]) only runs what is new.
     done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
+    /// Runs taken from an earlier study in the same output directory.
+    reused: Arc<AtomicUsize>,
 }
 
 /// One scored run.
@@ -83,7 +89,23 @@ impl Study {
         shear_test::prepare_scenario_with(&mut configured, &catalogue)?;
         std::fs::create_dir_all(work)
             .with_context(|| format!("cannot create {}", work.display()))?;
-        let specimen = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
+        // the consolidated specimen is kept in the output directory: a study run again into
+        // it starts from there instead of preparing it again
+        let checkpoint = work.join("checkpoints").join("consolidated.ckpt");
+        let fingerprint = configured.consolidation_fingerprint(seed.unwrap_or(configured.seed));
+        let specimen = match ConsolidatedSpecimen::load(
+            configured.clone(),
+            scenario_dir,
+            &checkpoint,
+            &fingerprint,
+        ) {
+            Ok(s) => s,
+            Err(_) => {
+                let s = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
+                s.save(&checkpoint, &fingerprint)?;
+                s
+            }
+        };
         Ok(Self {
             scenario,
             scenario_dir: scenario_dir.to_path_buf(),
@@ -93,6 +115,7 @@ impl Study {
             work: work.to_path_buf(),
             seed,
             done: Arc::new(Mutex::new(BTreeMap::new())),
+            reused: Arc::new(AtomicUsize::new(0)),
         })
     }
 
@@ -110,6 +133,7 @@ impl Study {
             work: work.to_path_buf(),
             seed: self.seed,
             done: Arc::clone(&self.done),
+            reused: Arc::clone(&self.reused),
         })
     }
 
@@ -130,24 +154,65 @@ impl Study {
         params: &BTreeMap<String, f64>,
         tag: &str,
     ) -> Result<Scored> {
-        self.once(format!("{effect:?} {params:?}"), || {
+        self.once(format!("{effect:?} {params:?}"), tag, || {
             self.score_new(effect, params, tag)
         })
     }
 
-    /// A run's channels from the record, or run now and recorded; scored against the
-    /// measurements.
-    fn once(&self, key: String, run: impl FnOnce() -> Result<PathBuf>) -> Result<Scored> {
+    /// A run's channels from the record, or from a finished run of the same study in
+    /// sub-folder `tag` (a study run again into the same output directory), or run now and
+    /// recorded; scored against the measurements.
+    fn once(
+        &self,
+        key: String,
+        tag: &str,
+        run: impl FnOnce() -> Result<PathBuf>,
+    ) -> Result<Scored> {
         let known = self.done.lock().unwrap().get(&key).cloned();
         let samples = match known {
             Some(s) => s,
             None => {
-                let s = super::synth::read_run(&run()?)?;
+                let s = match self.finished(&key, tag) {
+                    Some(s) => {
+                        self.reused.fetch_add(1, Ordering::Relaxed);
+                        s
+                    }
+                    None => {
+                        let dir = run()?;
+                        let s = super::synth::read_run(&dir)?;
+                        crate::output::write_atomic(
+                            &dir.join(RUN_KEY),
+                            self.run_key(&key).as_bytes(),
+                        )?;
+                        s
+                    }
+                };
                 self.done.lock().unwrap().insert(key, s.clone());
                 s
             }
         };
         Ok(self.scored(samples))
+    }
+
+    /// What identifies a run of this study: what it ran, the scenario as written, the
+    /// model's packing seed.
+    fn run_key(&self, key: &str) -> String {
+        format!("{key}\nseed {}\n{:?}\n", self.model_seed(), self.scenario)
+    }
+
+    /// The channels of a run that finished in sub-folder `tag` with the same key.
+    fn finished(&self, key: &str, tag: &str) -> Option<Vec<Sample>> {
+        let dir = self.work.join(tag);
+        let written = std::fs::read_to_string(dir.join(RUN_KEY)).ok()?;
+        if written != self.run_key(key) {
+            return None;
+        }
+        super::synth::read_run(&dir).ok()
+    }
+
+    /// How many runs of this study were taken from an earlier one in its output directory.
+    pub fn reused(&self) -> usize {
+        self.reused.load(Ordering::Relaxed)
     }
 
     fn score_new(
@@ -210,7 +275,7 @@ impl Study {
     /// The scenario as it is, prepared from another packing seed (its own preparation and
     /// consolidation), in sub-folder `tag`.
     pub fn score_packing(&self, seed: u64, tag: &str) -> Result<Scored> {
-        self.once(format!("packing {seed}"), || {
+        self.once(format!("packing {seed}"), tag, || {
             self.score_packing_new(seed, tag)
         })
     }

@@ -1,9 +1,18 @@
 //! Test protocols: the stages a scenario runs through.
 //!
 //! - [`free`]: the free-form kind, one stage from t = 0 to the end time;
-//! - [`shear_test`]: the simple shear test, prepare -> consolidate -> shear;
+//! - [`prepare`]: stage 1 of the simple shear test, placement, radius expansion, settling;
+//! - [`consolidate`]: stage 2, the servo consolidation and the void-ratio targeting;
+//! - [`shear`]: stage 3, the shear at constant volume, with its output rows;
+//! - [`shear_test`]: a whole test as a user runs it, with `summary.json`;
+//! - [`checkpoint`]: consolidated and shear-stage checkpoints;
 //! - [`progress`]: progress lines on a terminal.
 
+pub mod checkpoint;
+pub mod consolidate;
 pub mod free;
+pub mod prepare;
 pub mod progress;
+pub mod shear;
+mod shear_files;
 pub mod shear_test;

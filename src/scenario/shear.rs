@@ -149,6 +149,10 @@ pub struct PreparationSpec {
     /// PFC local damping alpha during preparation and consolidation (seed: <= 0.1).
     #[serde(default = "damp")]
     pub local_damping: f64,
+    /// The radius expansion grows the radii only while every grain is slower than this
+    /// (m/s); otherwise it cycles at the present radii until the packing calms.
+    #[serde(default = "expansion_speed")]
+    pub expansion_max_speed_m_s: f64,
 }
 
 fn frac() -> f64 {
@@ -169,6 +173,12 @@ fn settle() -> u64 {
 fn damp() -> f64 {
     0.1
 }
+/// Default of `preparation.expansion_max_speed_m_s`: a tenth of the runaway guard's speed
+/// limit. A 9.525 mm steel sphere striking another at 5 m/s overlaps it by 0.8 % of its
+/// radius (Hertz); a 3.7 mm gravel grain striking the seed's soft cap (1e5 N/m) by 7 %.
+fn expansion_speed() -> f64 {
+    5.0
+}
 
 impl Default for PreparationSpec {
     fn default() -> Self {
@@ -181,6 +191,7 @@ impl Default for PreparationSpec {
             mu_r: 0.0,
             settle_steps: settle(),
             local_damping: damp(),
+            expansion_max_speed_m_s: expansion_speed(),
         }
     }
 }
@@ -510,6 +521,16 @@ impl ShearScenario {
             bail!(
                 "preparation.local_damping = {} must be in [0, 1)",
                 p.local_damping
+            );
+        }
+        // the guard's own limits first: the gate is compared with its speed
+        self.guard()?;
+        if !(p.expansion_max_speed_m_s > 0.0 && p.expansion_max_speed_m_s <= s.max_speed_m_s) {
+            bail!(
+                "preparation.expansion_max_speed_m_s = {} must be positive and at most the runaway guard's \
+                 simulation.max_speed_m_s = {}",
+                p.expansion_max_speed_m_s,
+                s.max_speed_m_s
             );
         }
         let c = &self.consolidation;

@@ -61,8 +61,13 @@ pub struct SpecimenSpec {
     /// Uniform rolling-resistance coefficient for every grain during shear (overrides the
     /// shape values of a TST specimen).
     pub mu_r: Option<f64>,
-    /// TST: use only this many spheres, drawn at random from the table (quick twins).
+    /// TST: use only this many spheres, drawn at random from the table.
     pub sample: Option<usize>,
+    /// TST: use spheres drawn at random from the table until their dry mass reaches this
+    /// (kg), as a laboratory weighs its specimen: every packing seed then has the same solid
+    /// volume to within one grain, and fits the same device (quick twins). A count
+    /// (`sample`) draws volumes that differ by tens of per cent between seeds.
+    pub sample_mass_kg: Option<f64>,
 }
 
 fn default_gs() -> f64 {
@@ -167,6 +172,32 @@ impl SpecimenSpec {
         }
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         grains.shuffle(&mut rng);
+        if let Some(m) = self.sample_mass_kg {
+            if self.sample.is_some() {
+                bail!("specimen.sample and specimen.sample_mass_kg draw a specimen two ways; give one");
+            }
+            if self.kind != "tst" {
+                bail!("specimen.sample_mass_kg needs specimen.type = \"tst\"");
+            }
+            let grain_kg = |g: &Grain| {
+                4.0 / 3.0 * std::f64::consts::PI * g.radius.powi(3) * self.specific_gravity * 1e3
+            };
+            let total: f64 = grains.iter().map(grain_kg).sum();
+            if !(m > 0.0) || m > total {
+                bail!(
+                    "specimen.sample_mass_kg = {m} must be positive and at most the table's {total:.4} kg of spheres"
+                );
+            }
+            let mut sum = 0.0;
+            let n = grains
+                .iter()
+                .position(|g| {
+                    sum += grain_kg(g);
+                    sum >= m
+                })
+                .map_or(grains.len(), |i| i + 1);
+            grains.truncate(n);
+        }
         if let Some(n) = self.sample {
             if n == 0 || n > grains.len() {
                 bail!(

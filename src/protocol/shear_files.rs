@@ -1,0 +1,118 @@
+//! The files the shear stage writes as it goes (shear.csv, rings.csv, ms.csv, VTK snapshots),
+//! kept in step with the stage's checkpoints: a resumed stage reopens them where its
+//! checkpoint left them.
+use super::shear::ShearLoop;
+use crate::measure::regions;
+use crate::output::ms::MsTables;
+use crate::output::CsvOut;
+use crate::Vec3;
+use anyhow::Result;
+use std::path::Path;
+
+/// Columns of shear.csv.
+pub(super) const SHEAR_COLUMNS: [&str; 18] = [
+    "time_s",
+    "cycle",
+    "gamma_pct",
+    "tau_kpa",
+    "sigma_v_kpa",
+    "ru",
+    "tau_top_kpa",
+    "k",
+    "gamma_actual_pct",
+    "void_ratio",
+    "height_m",
+    "unbalanced_ratio",
+    "coordination",
+    "inertial_number",
+    "friction",
+    "step",
+    "sigma_v_bottom_kpa",
+    "szz_contacts_kpa",
+];
+
+/// The files the shear stage writes as it goes.
+pub(super) struct ShearFiles {
+    pub(super) shear: CsvOut,
+    pub(super) rings: CsvOut,
+    pub(super) ms: Option<MsTables>,
+    pub(super) snapshots: Option<crate::output::vtk::Series>,
+}
+
+impl ShearFiles {
+    /// Flush and sync everything; remember where each file stands in `ls`.
+    pub(super) fn mark(&mut self, ls: &mut ShearLoop) -> Result<()> {
+        let ms = match self.ms.as_mut() {
+            Some(m) => m.flushed_len()?,
+            None => [0, 0],
+        };
+        ls.lengths = [
+            self.shear.flushed_len()?,
+            self.rings.flushed_len()?,
+            ms[0],
+            ms[1],
+        ];
+        ls.ms = self.ms.as_ref().map(|m| {
+            let (s, r) = m.spheres();
+            (
+                s.iter()
+                    .map(|x| ([x.centre.x, x.centre.y, x.centre.z], x.radius))
+                    .collect(),
+                r.to_vec(),
+            )
+        });
+        ls.frames = self
+            .snapshots
+            .as_ref()
+            .map(|s| s.frames().to_vec())
+            .unwrap_or_default();
+        Ok(())
+    }
+
+    /// Whether the files a checkpoint points at are still there, long enough.
+    pub(super) fn can_reopen(out: &Path, ls: &ShearLoop) -> bool {
+        let names = ["shear.csv", "rings.csv", "ms.csv", "ms_uniformity.csv"];
+        names
+            .iter()
+            .zip(ls.lengths)
+            .enumerate()
+            .all(|(k, (name, len))| {
+                (k >= 2 && ls.ms.is_none())
+                    || std::fs::metadata(crate::output::temp_name(&out.join(name)))
+                        .map(|m| m.len() >= len)
+                        .unwrap_or(false)
+            })
+    }
+
+    /// Reopen the files of a checkpointed shear stage.
+    pub(super) fn reopen(out: &Path, ls: &ShearLoop, snapshots: bool) -> Result<Self> {
+        let ms = match &ls.ms {
+            Some((spheres, reference)) => Some(MsTables::resume(
+                out,
+                spheres
+                    .iter()
+                    .map(|(c, r)| regions::MeasurementSphere {
+                        centre: Vec3::new(c[0], c[1], c[2]),
+                        radius: *r,
+                    })
+                    .collect(),
+                reference.clone(),
+                [ls.lengths[2], ls.lengths[3]],
+            )?),
+            None => None,
+        };
+        Ok(Self {
+            shear: CsvOut::resume(&out.join("shear.csv"), ls.lengths[0])?,
+            rings: CsvOut::resume(&out.join("rings.csv"), ls.lengths[1])?,
+            ms,
+            snapshots: if snapshots {
+                Some(crate::output::vtk::Series::resume(
+                    &out.join("vtk"),
+                    ls.frames.clone(),
+                )?)
+            } else {
+                None
+            },
+        })
+    }
+}

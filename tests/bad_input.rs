@@ -108,6 +108,11 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
             "poisson_ratio",
         ),
         (
+            "cap-friction.toml",
+            good.replace("cap_friction = 0.125", "cap_friction = 3.0"),
+            "device.cap_friction = 3 must be in [0, 2]",
+        ),
+        (
             "friction.toml",
             good.replace("friction = 0.096", "friction = -0.1"),
             "friction",

@@ -237,6 +237,51 @@ fn cyclic_loose_gravel_liquefies() {
 }
 
 #[test]
+fn a_cyclic_test_goes_on_past_liquefaction_when_asked() {
+    // the liquefying twin's consolidated specimen sheared again with
+    // shear.stop_at_liquefaction = false: the same test up to liquefaction, then on
+    let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
+    let t = tmp();
+    let dir = t.path().join("on");
+    std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
+    std::fs::copy(
+        r.dir.join("checkpoints/consolidated.ckpt"),
+        dir.join("checkpoints/consolidated.ckpt"),
+    )
+    .unwrap();
+    sheardem_ok(&[
+        "run",
+        "scenarios/quick/gravel/cyclic-100kPa-Dr49.toml",
+        "--out",
+        dir.to_str().unwrap(),
+        "--quiet",
+        "--resume",
+        "--set",
+        "shear.stop_at_liquefaction=false",
+        "--set",
+        "shear.max_cycles=6",
+    ]);
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
+    assert_eq!(s["cycles_to_liquefaction"].as_u64(), Some(n));
+    let why = s["stopped_because"].as_str().unwrap();
+    assert!(why == "cycle_limit" || why == "target_strain", "{why}");
+    let on = read_csv(&dir.join("shear.csv"));
+    let last = on.last().unwrap();
+    assert!(last["cycle"].parse::<u64>().unwrap() + 1 > n || why == "target_strain");
+    assert!(
+        on.len() > r.shear.len(),
+        "{} rows, {}",
+        on.len(),
+        r.shear.len()
+    );
+    // every row before the stop row of the stopping run is the same
+    let k = r.shear.len() - 1;
+    assert!(on[..k] == r.shear[..k], "the runs part before liquefaction");
+}
+
+#[test]
 fn shear_box_scenario_runs_with_rigid_walls() {
     let r = quick("shear_box/steel-box", &[]);
     assert_eq!(r.summary["particles"].as_u64(), Some(600));

@@ -3,7 +3,7 @@ use super::{Catalogue, Effect, EffectInfo, Param, RunCtx, Stage};
 use crate::device::{Device, Drive};
 use crate::engine::World;
 use crate::measure::boundary::Channels;
-use crate::scenario::shear::ShearScenario;
+use crate::scenario::shear::{ShearScenario, CAP_FRICTION_RANGE, RING_FRICTION_RANGE};
 use crate::Vec3;
 use anyhow::{bail, Result};
 
@@ -55,7 +55,7 @@ pub fn builtin() -> Catalogue {
     c.register(
         EffectInfo {
             name: "cap_friction",
-            params: vec![p("mu", "-", None, 0.0, 2.0, 0.5)],
+            params: vec![p("mu", "-", None, CAP_FRICTION_RANGE.0, CAP_FRICTION_RANGE.1, 0.5)],
             physics: "Particle-cap friction: how much shear the caps can transmit into the specimen (seed groups A, B, C, D).",
             signature: "Low friction: tau limited by sliding at the caps, early plateau, ring profile with gaps at the caps; high friction: simple shear reaches the specimen.",
             shear_only: false,
@@ -65,7 +65,7 @@ pub fn builtin() -> Catalogue {
     c.register(
         EffectInfo {
             name: "ring_friction",
-            params: vec![p("mu", "-", None, 0.0, 1.0, 0.2)],
+            params: vec![p("mu", "-", None, RING_FRICTION_RANGE.0, RING_FRICTION_RANGE.1, 0.2)],
             physics: "Particle-ring friction (Teflon-coated rings are frictionless in the seed): shear carried by the rings instead of the specimen.",
             signature: "tau rises more slowly at small strain, sigma'_v drops less; K changes.",
             shear_only: false,

@@ -432,8 +432,10 @@ pub(super) fn shear_stage(
             );
         }
         // one place for every stop criterion: a last row, then out
-        let stop = if setup.cyclic && ls.liquefied.is_some() {
+        let stop = if setup.cyclic && ls.liquefied.is_some() && sh.stop_at_liquefaction {
             Some("liquefaction")
+        } else if setup.cyclic && g.abs() >= sh.target_strain_pct {
+            Some("target_strain")
         } else if setup.cyclic && ls.cycle >= sh.max_cycles {
             Some("cycle_limit")
         } else if !setup.cyclic && g >= sh.target_strain_pct {

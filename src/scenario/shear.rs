@@ -121,6 +121,11 @@ pub struct DeviceSpec {
     pub shear_box: Option<ShearBoxSpec>,
 }
 
+/// The range of `device.cap_friction`, and of the cap-friction effect's `mu` that sets it.
+pub const CAP_FRICTION_RANGE: (f64, f64) = (0.0, 2.0);
+/// The range of `device.ring_friction`, and of the ring-friction effect's `mu` that sets it.
+pub const RING_FRICTION_RANGE: (f64, f64) = (0.0, 1.0);
+
 /// `[preparation]` (seed protocol steps 1-3).
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -303,6 +308,11 @@ pub struct ShearSpec {
     /// Liquefaction: single-amplitude strain (%).
     #[serde(default = "liq")]
     pub liquefaction_strain_pct: f64,
+    /// Whether reaching the liquefaction strain ends a cyclic test (default true); false goes
+    /// on to `max_cycles` (cyclic mobility of a dense specimen, seed 4.4.3), stopping only at
+    /// `target_strain_pct`.
+    #[serde(default = "yes")]
+    pub stop_at_liquefaction: bool,
     /// Strain between output rows (%).
     #[serde(default = "dg")]
     pub output_interval_strain_pct: f64,
@@ -532,6 +542,18 @@ impl ShearScenario {
                 p.expansion_max_speed_m_s,
                 s.max_speed_m_s
             );
+        }
+        for (key, v, (lo, hi)) in [
+            ("cap_friction", self.device.cap_friction, CAP_FRICTION_RANGE),
+            (
+                "ring_friction",
+                self.device.ring_friction,
+                RING_FRICTION_RANGE,
+            ),
+        ] {
+            if !(v >= lo && v <= hi) {
+                bail!("device.{key} = {v} must be in [{lo}, {hi}]");
+            }
         }
         let c = &self.consolidation;
         if !(c.sigma_v_kpa > 0.0) {

@@ -1,0 +1,278 @@
+//! The lab workflow's commands: synth, compare, diagnose, calibrate.
+use super::run::default_out;
+use crate::*;
+use anyhow::{bail, Context, Result};
+use sheardem::scenario::{self, Scenario};
+use std::path::{Path, PathBuf};
+
+pub(crate) fn synth(args: SynthArgs) -> Result<()> {
+    let SynthArgs {
+        model: Model {
+            scenario: path,
+            set,
+        },
+        out,
+        seed,
+        noise,
+        points,
+        force,
+        voice: Voice { json, quiet },
+    } = args;
+    if out.exists() && !force {
+        bail!("{} exists; pass --force to overwrite it", out.display());
+    }
+    let Scenario::Shear(s) = scenario::load(&path, &set)? else {
+        bail!("{}: synth needs a simple_shear scenario", path.display());
+    };
+    let seed = seed.unwrap_or(s.seed + 1000);
+    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let (logged, meta) = sheardem::lab::synth::synthesize(
+        *s,
+        &scenario_dir,
+        &sheardem::effects::builtin(),
+        sheardem::lab::synth::Logger {
+            seed,
+            noise,
+            points,
+        },
+        &out,
+        sheardem::protocol::progress::Progress::new(quiet || json),
+    )?;
+    if json {
+        let v = serde_json::json!({
+            "measured": out,
+            "sidecar": sheardem::lab::measured::sidecar(&out),
+            "points": logged.len(),
+            "seed": seed,
+            "noise": noise,
+            "metadata": meta,
+        });
+        println!("{v}");
+        return Ok(());
+    }
+    println!(
+        "{}: {} logged points (seed {seed}, noise {noise}) in {} and {}",
+        path.display(),
+        logged.len(),
+        out.display(),
+        sheardem::lab::measured::sidecar(&out).display()
+    );
+    Ok(())
+}
+
+pub(crate) fn compare(args: CompareArgs) -> Result<()> {
+    let CompareArgs {
+        measured,
+        simulated,
+        json,
+    } = args;
+    let m = sheardem::lab::measured::read(&measured)?;
+    let samples = sheardem::lab::synth::read_run(&simulated)?;
+    let s = sheardem::lab::measured::Measured {
+        samples,
+        meta: m.meta.clone(),
+    };
+    let c = sheardem::lab::compare::compare(&m, &s);
+    if c.samples_compared == 0 {
+        bail!(
+            "no measured sample lies inside the simulated strain range; is {} the right run?",
+            simulated.display()
+        );
+    }
+    if json {
+        println!("{}", serde_json::to_string(&c)?);
+    } else {
+        println!(
+            "error {:.4} (tau {:.4}, sigma_v {:.4}, ru {:.4}) over {} samples",
+            c.error, c.channels.tau, c.channels.sigma_v, c.channels.ru, c.samples_compared
+        );
+        for f in &c.features {
+            let v = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
+            println!(
+                "  {:<34} measured {:>10}  simulated {:>10}  {}",
+                f.name,
+                v(f.measured),
+                v(f.simulated),
+                f.rel_error
+                    .map_or(String::new(), |r| format!("{:+.0} %", 100.0 * r))
+            );
+        }
+        for f in &c.fails_at {
+            println!("  fails: {}", f.note);
+        }
+    }
+    Ok(())
+}
+
+pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
+    let DiagnoseArgs { lab } = args;
+    let json = lab.voice.json;
+    let study = study(&lab, "diagnose")?;
+    let d = sheardem::lab::diagnose::diagnose(&study)?;
+    sheardem::output::write_atomic(
+        &study.work.join("diagnose.json"),
+        serde_json::to_string_pretty(&d)?.as_bytes(),
+    )?;
+    if json {
+        println!("{}", serde_json::to_string(&d)?);
+    } else {
+        println!(
+            "baseline error {:.4} (scatter between packings {:.4}); {}",
+            d.baseline_error, d.scatter, d.verdict
+        );
+        for r in &d.ranking {
+            let est: Vec<String> = r
+                .estimate
+                .iter()
+                .map(|(k, v)| format!("{k} = {v:.4}"))
+                .collect();
+            println!(
+                "  {:<26} explains {:>3.0} %  {}",
+                r.effect,
+                100.0 * r.explained,
+                est.join(", ")
+            );
+            println!("      {}", r.why);
+        }
+        for f in &d.failed_runs {
+            let instead = f
+                .replaced_by
+                .as_ref()
+                .map_or(String::new(), |r| format!(" (replaced by {r})"));
+            println!("  run {} failed{instead}: {}", f.run, f.error);
+        }
+        if d.reused_runs > 0 {
+            println!(
+                "  {} runs reused from an earlier diagnosis in this directory",
+                d.reused_runs
+            );
+        }
+        println!("  runs and diagnose.json in {}", study.work.display());
+    }
+    Ok(())
+}
+
+pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
+    let CalibrateArgs {
+        lab,
+        with,
+        start,
+        iterations,
+    } = args;
+    let json = lab.voice.json;
+    let study = study(&lab, "calibrate")?;
+    let c = sheardem::lab::calibrate::calibrate(&study, &with, start, iterations, |it| {
+        if !json {
+            let p: Vec<String> = it
+                .params
+                .iter()
+                .map(|(k, v)| format!("{k} = {v:.4}"))
+                .collect();
+            let label = if p.is_empty() {
+                "(as it is)".to_string()
+            } else {
+                p.join(", ")
+            };
+            match &it.failed {
+                Some(why) => println!("  {label:<30} failed: {why}"),
+                None => println!("  {label:<30} error {:.4}", it.error),
+            }
+        }
+    })?;
+    sheardem::output::write_atomic(
+        &study.work.join("calibrate.json"),
+        serde_json::to_string_pretty(&c)?.as_bytes(),
+    )?;
+    let calibrated = study.work.join("calibrated.toml");
+    write_calibrated(&lab.model.scenario, &lab.model.set, &c, &calibrated)?;
+    if json {
+        println!("{}", serde_json::to_string(&c)?);
+    } else {
+        println!("  calibrated scenario: {}", calibrated.display());
+        let p: Vec<String> = c
+            .params
+            .iter()
+            .map(|(k, v)| format!("{k} = {v:.4}"))
+            .collect();
+        println!(
+            "{}: {} -> error {:.4} -> {:.4}",
+            c.effect,
+            p.join(", "),
+            c.error_before,
+            c.error_after
+        );
+    }
+    Ok(())
+}
+
+/// Load a scenario and measurements and consolidate the model once.
+pub(crate) fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study> {
+    let path = &lab.model.scenario;
+    let Scenario::Shear(s) = scenario::load(path, &lab.model.set)? else {
+        bail!("{}: {what} needs a simple_shear scenario", path.display());
+    };
+    let m = sheardem::lab::measured::read(&lab.measured)?;
+    let dir = lab.out.clone().unwrap_or_else(|| {
+        let mut d = default_out(path);
+        d.set_file_name(format!(
+            "{}-{what}",
+            d.file_name().unwrap_or_default().to_string_lossy()
+        ));
+        d
+    });
+    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let quiet = lab.voice.quiet || lab.voice.json;
+    let mut progress = sheardem::protocol::progress::Progress::new(quiet);
+    sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)
+}
+
+/// The scenario with its `--set` overrides and the calibrated effect, as a file the next run
+/// starts from (a TST table is referred to by its absolute path, so the file works anywhere).
+pub(crate) fn write_calibrated(
+    scenario: &Path,
+    set: &[String],
+    c: &sheardem::lab::calibrate::Calibration,
+    out: &Path,
+) -> Result<()> {
+    let text = std::fs::read_to_string(scenario)?;
+    let mut table: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: invalid TOML", scenario.display()))?;
+    for o in set {
+        sheardem::scenario::apply_override(&mut table, o)?;
+    }
+    if c.params.is_empty() {
+        sheardem::scenario::apply_override(
+            &mut table,
+            &format!("effects.{}.enabled=true", c.effect),
+        )?;
+    }
+    for (k, v) in &c.params {
+        sheardem::scenario::apply_override(&mut table, &format!("effects.{}.{k}={v:e}", c.effect))?;
+    }
+    let tst = table
+        .get("specimen")
+        .and_then(|s| s.get("tst_table"))
+        .and_then(|t| t.as_str())
+        .map(PathBuf::from);
+    if let Some(rel) = tst.filter(|p| p.is_relative()) {
+        let dir = scenario.parent().unwrap_or(Path::new("."));
+        let abs = std::fs::canonicalize(dir.join(&rel))
+            .with_context(|| format!("specimen.tst_table {}", rel.display()))?;
+        sheardem::scenario::apply_override(
+            &mut table,
+            &format!("specimen.tst_table=\"{}\"", abs.display()),
+        )?;
+    }
+    let header = format!(
+        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
+        scenario.display(),
+        c.effect,
+        c.error_before,
+        c.error_after
+    );
+    sheardem::output::write_atomic(
+        out,
+        (header + &toml::to_string(&table).context("cannot write the calibrated scenario")?)
+            .as_bytes(),
+    )
+}

@@ -1,0 +1,4 @@
+//! The commands, one module per family; `main.rs` parses the arguments and dispatches here.
+pub(crate) mod lab;
+pub(crate) mod run;
+pub(crate) mod tools;

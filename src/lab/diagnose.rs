@@ -9,6 +9,7 @@
 //! by one at a quarter of it). Two more packings of the scenario as it is measure the scatter
 //! between packings, below which no error is explained. Runs go in parallel and share the
 //! consolidated specimen when the effect acts only during shear.
+pub use super::parabola::parabola_through;
 use super::probe::{Scored, Study};
 use crate::effects::EffectInfo;
 use anyhow::{Context, Result};
@@ -59,61 +60,6 @@ pub struct FailedRun {
     pub error: String,
     /// The run that took its place (another packing seed), if any.
     pub replaced_by: Option<String>,
-}
-
-/// Minimum inside [lo, hi] of the parabola through the three points of lowest error among
-/// `pts` (x, error); the best point when there are fewer than three distinct x or the
-/// parabola is not convex. A vertex beyond the best point's neighbours (a V-shaped error, as
-/// a friction gives) is not trusted: the midpoint between the best point and its better
-/// neighbour is returned instead.
-pub fn parabola_through(pts: &[(f64, f64)], lo: f64, hi: f64) -> f64 {
-    let mut p: Vec<(f64, f64)> = pts.to_vec();
-    p.sort_by(|a, b| a.1.total_cmp(&b.1));
-    let mut seen = Vec::new();
-    p.retain(|q| {
-        let new = !seen.contains(&q.0);
-        seen.push(q.0);
-        new
-    });
-    let best = p[0].0.clamp(lo, hi);
-    if p.len() < 3 {
-        return best;
-    }
-    let [(x1, y1), (x2, y2), (x3, y3)] = [p[0], p[1], p[2]];
-    // y = a x^2 + b x + c through the three points (divided differences)
-    let d12 = (y2 - y1) / (x2 - x1);
-    let d23 = (y3 - y2) / (x3 - x2);
-    let a = (d23 - d12) / (x3 - x1);
-    if !(a > 0.0) || !a.is_finite() {
-        return best;
-    }
-    let b = d12 - a * (x1 + x2);
-    let vertex = -b / (2.0 * a);
-    let left = p
-        .iter()
-        .filter(|q| q.0 < x1)
-        .max_by(|u, v| u.0.total_cmp(&v.0));
-    let right = p
-        .iter()
-        .filter(|q| q.0 > x1)
-        .min_by(|u, v| u.0.total_cmp(&v.0));
-    let (l, r) = (left.map_or(lo, |q| q.0), right.map_or(hi, |q| q.0));
-    if vertex > l && vertex < r {
-        return vertex.clamp(lo, hi);
-    }
-    let toward = match (left, right) {
-        (Some(a), Some(b)) => {
-            if a.1 <= b.1 {
-                a.0
-            } else {
-                b.0
-            }
-        }
-        (Some(a), None) => a.0,
-        (None, Some(b)) => b.0,
-        (None, None) => x1,
-    };
-    (0.5 * (x1 + toward)).clamp(lo, hi)
 }
 
 /// Parameters of one probe and its score.
@@ -467,8 +413,39 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     probe_more(study, &third, &mut by_effect, &mut failed);
+    let ranking = rank(
+        &candidates,
+        &not_applicable,
+        &by_effect,
+        &parabola,
+        &base,
+        scatter,
+    );
+    let (unexplained, verdict) = verdict(&ranking, &base, scatter);
+    Ok(Diagnosis {
+        baseline_error: e0,
+        scatter,
+        ranking,
+        unexplained,
+        verdict,
+        failed_runs: failed,
+        reused_runs: study.reused(),
+    })
+}
+
+/// The candidates ranked by the share of the baseline error `base` they remove above the
+/// scatter between packings, each with its estimate and the reason in words.
+fn rank(
+    candidates: &[EffectInfo],
+    not_applicable: &BTreeMap<String, String>,
+    by_effect: &BTreeMap<String, Vec<ProbeRun>>,
+    parabola: &BTreeMap<&str, (&str, f64)>,
+    base: &Scored,
+    scatter: f64,
+) -> Vec<Ranked> {
+    let e0 = base.error;
     let mut ranking = Vec::new();
-    for info in &candidates {
+    for info in candidates {
         if let Some(why) = not_applicable.get(info.name) {
             ranking.push(Ranked {
                 effect: info.name.to_string(),
@@ -501,7 +478,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             0.0
         };
         let ch = |s: &Scored| s.comparison.channels;
-        let (b, a) = (ch(&base), ch(&best.1));
+        let (b, a) = (ch(base), ch(&best.1));
         let why = if explained < 0.1 {
             format!(
                 "explains little ({:.0} % of the error): error {:.3} -> {:.3} (scatter between packings {:.3}). Its signature would be: {}",
@@ -546,6 +523,12 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             .total_cmp(&a.explained)
             .then(a.error.total_cmp(&b.error))
     });
+    ranking
+}
+
+/// Where the baseline fails when nothing explains it well, and the verdict in words.
+fn verdict(ranking: &[Ranked], base: &Scored, scatter: f64) -> (Vec<String>, String) {
+    let e0 = base.error;
     let top = ranking.first().map_or(0.0, |r| r.explained);
     let unexplained: Vec<String> = if top < 0.3 {
         base.comparison
@@ -573,44 +556,5 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         ),
         None => "every catalogue effect is already in the scenario".into(),
     };
-    Ok(Diagnosis {
-        baseline_error: e0,
-        scatter,
-        ranking,
-        unexplained,
-        verdict,
-        failed_runs: failed,
-        reused_runs: study.reused(),
-    })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::parabola_through;
-
-    #[test]
-    fn parabola_finds_the_vertex_from_any_three_points() {
-        let f = |x: f64| 2.0 * (x - 0.3) * (x - 0.3) + 0.1;
-        let pts = [(0.5, f(0.5)), (0.25, f(0.25)), (0.125, f(0.125))];
-        assert!((parabola_through(&pts, 0.0, 2.0) - 0.3).abs() < 1e-12);
-        // clamped to the bracket
-        assert!((parabola_through(&pts, 0.0, 0.2) - 0.2).abs() < 1e-12);
-        // not convex: the best point
-        let g = |x: f64| -(x - 0.3) * (x - 0.3);
-        let pts = [(0.0, g(0.0)), (0.25, g(0.25)), (1.0, g(1.0))];
-        assert_eq!(parabola_through(&pts, 0.0, 2.0), 1.0);
-        // a V: the vertex of the three points lies beyond the best point's neighbours
-        // (a cap friction's errors at 0.5, 0.25 and 0.125 for a true 0.2)
-        let pts = [(0.5, 1.286), (0.25, 0.56), (0.125, 0.346)];
-        assert!((parabola_through(&pts, 0.0, 2.0) - 0.1875).abs() < 1e-12);
-        // inside the neighbours the vertex stands
-        let v = |x: f64| (x - 0.2).abs();
-        let pts = [(0.5, v(0.5)), (0.25, v(0.25)), (0.125, v(0.125))];
-        assert!((parabola_through(&pts, 0.0, 2.0) - 0.21875).abs() < 1e-12);
-        // two distinct x only: the best point
-        assert_eq!(
-            parabola_through(&[(0.1, 1.0), (0.1, 0.5), (0.2, 0.7)], 0.0, 1.0),
-            0.1
-        );
-    }
+    (unexplained, verdict)
 }

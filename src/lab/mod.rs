@@ -6,10 +6,12 @@
 //! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`;
 //! - [`probe`]: runs with one more effect, scored against measurements;
 //! - [`diagnose`]: which effect the model lacks, ranked;
+//! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter.
 pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
 pub mod measured;
+pub mod parabola;
 pub mod probe;
 pub mod synth;

@@ -306,3 +306,33 @@ fn existing_output_is_not_overwritten_without_force() {
     sheardem_ok(&forced);
     assert!(out.join("contacts.csv").exists());
 }
+
+#[test]
+fn sphere_dropped_on_a_floor_rests_at_the_hertz_overlap() {
+    // scenarios/verification/sphere-on-floor.toml: after the bounces die out the sphere
+    // carries its weight, m g = (4/3) E* sqrt(R) delta^1.5, E* of steel on aluminium
+    let t = tmp();
+    let out = t.path().join("floor");
+    sheardem_ok(&[
+        "run",
+        "scenarios/verification/sphere-on-floor.toml",
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let contacts = read_csv(&out.join("contacts.csv"));
+    let last = contacts.last().expect("the sphere rests on the floor");
+    assert_eq!(last["j"], "wall:floor");
+    let steel = Material::from_shear_modulus(78.1e9, 0.28, 7830.0).unwrap();
+    let alu = Material::from_shear_modulus(25.9e9, 0.33, 2700.0).unwrap();
+    let e_star = Material::effective_youngs(&steel, &alu);
+    let r: f64 = 0.0047625;
+    let weight = 7830.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) * 9.81;
+    let delta = (weight / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let (overlap, fn_n) = (f(last, "overlap_m"), f(last, "fn_n"));
+    println!("overlap {overlap:.6e} m (Hertz {delta:.6e}), normal force {fn_n:.6e} N (weight {weight:.6e})");
+    assert!((overlap / delta - 1.0).abs() < 1e-6, "{overlap} vs {delta}");
+    assert!((fn_n / weight - 1.0).abs() < 1e-6, "{fn_n} vs {weight}");
+    // it rolls without slipping: no tangential force is needed
+    assert!(f(last, "ft_n") < 1e-9 * weight, "{last:?}");
+}

@@ -123,7 +123,7 @@ fn servo(
         loop {
             engine
                 .step(world, &mut device.bodies)
-                .map_err(prepare::stopped("consolidation"))?;
+                .map_err(super::stopped("consolidation"))?;
             n += 1;
             let fz = device.bodies.bodies[top].force.z;
             window += fz;

@@ -9,6 +9,7 @@
 //! it: ungated, every quick steel twin passed 35 m/s and some seeds tripped the 50 m/s
 //! runaway guard. The gate bounds what the growth can inject.
 use super::progress::Progress;
+use super::stopped;
 use crate::device::{Device, Drive};
 use crate::engine::{Engine, Particles, World};
 use crate::scenario::common::vec3;
@@ -143,11 +144,6 @@ fn start_height(sc: &ShearScenario, dev: &Device, solid: f64) -> Result<(f64, Op
         dev.height_m,
         100.0 * (h / dev.height_m - 1.0),
     )
-}
-
-/// The error of a stage whose step failed.
-pub(crate) fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::Error {
-    move |e| anyhow::Error::new(e).context(format!("the {stage} stage stopped"))
 }
 
 /// Verlet skin: the scenario's, or a twentieth of the mean radius (polydisperse gravel needs

@@ -5,9 +5,10 @@
 //! as the stage goes, with checkpoints at a wall-clock interval.
 use super::consolidate::Consolidated;
 use super::consolidate::ConsolidatedSpecimen;
-use super::prepare::{stopped, Stages};
+use super::prepare::Stages;
 use super::progress::Progress;
 use super::shear_files::{ShearFiles, SHEAR_COLUMNS};
+use super::stopped;
 use crate::device::{Device, Drive, Servo, ServoLaw};
 use crate::effects::{Effect, RunCtx, Stage};
 use crate::engine::{Engine, World};

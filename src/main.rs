@@ -72,8 +72,49 @@ struct Lab {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Go on with a study that was stopped (its driver killed): the output directory must
+    /// hold its consolidated specimen; runs that finished are not made again, and jobs it
+    /// had submitted to Slurm that still run are waited for.
+    #[arg(long)]
+    resume: bool,
+    #[command(flatten)]
+    cluster: Cluster,
     #[command(flatten)]
     voice: Voice,
+}
+
+/// Where a study's runs go (docs/cluster.md). Flags win over the `--cluster-config` file.
+#[derive(Args, Default)]
+struct Cluster {
+    /// `local` (this machine's threads, the default) or `slurm` (each round of runs one
+    /// `sbatch --array` job; the output directory must be on a filesystem the nodes share).
+    #[arg(long, value_name = "local|slurm")]
+    executor: Option<String>,
+    /// A TOML file with a [cluster] table of the options below (and `executor`).
+    #[arg(long, value_name = "FILE")]
+    cluster_config: Option<PathBuf>,
+    /// Slurm partition.
+    #[arg(long)]
+    partition: Option<String>,
+    /// Slurm account.
+    #[arg(long)]
+    account: Option<String>,
+    /// Time limit of each task, in Slurm's format (e.g. 02:00:00).
+    #[arg(long)]
+    time_limit: Option<String>,
+    /// CPUs of each task; its run uses that many threads (default 1).
+    #[arg(long)]
+    cpus_per_task: Option<usize>,
+    /// At most this many tasks of a round running at once (the array's %N).
+    #[arg(long)]
+    max_running: Option<usize>,
+    /// A line to add to the batch script, e.g. --sbatch-line "#SBATCH --qos=short" (repeat
+    /// for more).
+    #[arg(long = "sbatch-line", value_name = "LINE")]
+    sbatch_lines: Vec<String>,
+    /// Resubmissions of a task that ended without a result (cancelled, timed out); default 2.
+    #[arg(long)]
+    retries: Option<usize>,
 }
 
 #[derive(Subcommand)]
@@ -111,6 +152,13 @@ enum Command {
     ///
     /// Example: sheardem calibrate scenarios/quick/steel/A-1.toml --measured lab/a5.csv --with cap_friction
     Calibrate(CalibrateArgs),
+    /// Run a scenario over the cartesian product of values of some of its keys (and packing
+    /// seeds 1..N), each run in its own folder, here or on Slurm; writes DIR/sweep.csv, one
+    /// row a run, and DIR/report.html comparing them. A sweep run again into its directory
+    /// reuses the runs that finished.
+    ///
+    /// Example: sheardem sweep scenarios/quick/steel/A-1.toml --vary contact.friction=0.1,0.3 --seeds 2 --out out/sweep
+    Sweep(SweepArgs),
     /// Write DIR/report.html: one self-contained page (plots inline, opens from disk) of a
     /// run, or of a diagnose or calibrate output (its best run, the effect ranking and the
     /// error history), with the measurements overlaid and the misfit ranges shaded when
@@ -127,6 +175,51 @@ enum Command {
     ///
     /// Example: sheardem bench ringpack --input benches/data/ringpack.xyzr --steps 2000
     Bench(BenchArgs),
+    /// One run of a study's plan, as a Slurm array task makes it (the executor writes the
+    /// plan and the batch script that calls this).
+    #[command(hide = true)]
+    Task(TaskArgs),
+}
+
+/// Arguments of `sheardem sweep`.
+#[derive(Args)]
+struct SweepArgs {
+    #[command(flatten)]
+    model: Model,
+    /// A key and its values, KEY=V1,V2,... (repeat for more keys: their product is swept).
+    #[arg(long, value_name = "KEY=V1,V2,...")]
+    vary: Vec<String>,
+    /// Run every combination on packing seeds 1..N (default: the scenario's own seed).
+    #[arg(long, value_name = "N")]
+    seeds: Option<u64>,
+    /// Output directory (default: out/<scenario>-sweep).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// Go on with a sweep that was stopped (its driver killed): the output directory must
+    /// exist; runs that finished are not made again, and a job it had submitted to Slurm that
+    /// still runs is waited for.
+    #[arg(long)]
+    resume: bool,
+    #[command(flatten)]
+    cluster: Cluster,
+    #[command(flatten)]
+    voice: Voice,
+}
+
+/// Arguments of the hidden `sheardem task`.
+#[derive(Args)]
+struct TaskArgs {
+    /// The plan a round wrote.
+    plan: PathBuf,
+    /// Which run of it.
+    #[arg(long)]
+    index: usize,
+    /// Worker threads of the run.
+    #[arg(long)]
+    threads: Option<usize>,
 }
 
 /// Arguments of `sheardem run`.
@@ -213,6 +306,10 @@ struct CalibrateArgs {
     /// Runs of the search.
     #[arg(long, default_value_t = 8)]
     iterations: usize,
+    /// Runs of each round of the search (at least 2): on a cluster, as many as it has slots.
+    /// The points tried depend on it, not on the executor or the threads.
+    #[arg(long, default_value_t = 2)]
+    batch: usize,
 }
 
 /// Arguments of `sheardem report`.
@@ -275,6 +372,8 @@ fn main() -> ExitCode {
         Command::Bench(a) => a.threads,
         Command::Diagnose(a) => a.lab.threads,
         Command::Calibrate(a) => a.lab.threads,
+        Command::Sweep(a) => a.threads,
+        Command::Task(a) => a.threads,
         Command::Effects(_) | Command::Compare(_) | Command::Report(_) => Some(1),
         Command::Synth(_) => None,
     };
@@ -303,7 +402,7 @@ fn pool(n: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 mod commands;
-use commands::{lab, run, tools};
+use commands::{lab, run, study, tools};
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
@@ -316,5 +415,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Report(a) => tools::report(a),
         Command::Effects(a) => tools::effects(a),
         Command::Bench(a) => tools::bench(a),
+        Command::Sweep(a) => study::sweep(a),
+        Command::Task(a) => study::task(a),
     }
 }

@@ -14,5 +14,7 @@ mod protocol;
 mod report;
 mod restart;
 mod ringpack;
+mod slurm;
 mod specimen;
 mod study_faults;
+mod sweep;

@@ -147,6 +147,12 @@ pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
                 d.reused_runs
             );
         }
+        if let Some(c) = &d.cluster {
+            println!(
+                "  on Slurm: jobs {:?}, {} tasks submitted again",
+                c.jobs, c.resubmitted_tasks
+            );
+        }
         println!("  runs and diagnose.json in {}", study.work.display());
     }
     Ok(())
@@ -158,27 +164,35 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         with,
         start,
         iterations,
+        batch,
     } = args;
     let json = lab.voice.json;
     let study = study(&lab, "calibrate")?;
-    let c = sheardem::lab::calibrate::calibrate(&study, &with, start, iterations, |it| {
-        if !json {
-            let p: Vec<String> = it
-                .params
-                .iter()
-                .map(|(k, v)| format!("{k} = {v:.4}"))
-                .collect();
-            let label = if p.is_empty() {
-                "(as it is)".to_string()
-            } else {
-                p.join(", ")
-            };
-            match &it.failed {
-                Some(why) => println!("  {label:<30} failed: {why}"),
-                None => println!("  {label:<30} error {:.4}", it.error),
+    let c = sheardem::lab::calibrate::calibrate_batched(
+        &study,
+        &with,
+        start,
+        iterations,
+        batch,
+        |it| {
+            if !json {
+                let p: Vec<String> = it
+                    .params
+                    .iter()
+                    .map(|(k, v)| format!("{k} = {v:.4}"))
+                    .collect();
+                let label = if p.is_empty() {
+                    "(as it is)".to_string()
+                } else {
+                    p.join(", ")
+                };
+                match &it.failed {
+                    Some(why) => println!("  {label:<30} failed: {why}"),
+                    None => println!("  {label:<30} error {:.4}", it.error),
+                }
             }
-        }
-    })?;
+        },
+    )?;
     sheardem::output::write_atomic(
         &study.work.join("calibrate.json"),
         serde_json::to_string_pretty(&c)?.as_bytes(),
@@ -222,8 +236,26 @@ pub(crate) fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study
     });
     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let quiet = lab.voice.quiet || lab.voice.json;
+    let executor = super::study::executor(&lab.cluster, quiet)?;
+    if lab.resume && !dir.join("checkpoints").join("consolidated.ckpt").is_file() {
+        bail!(
+            "--resume: {} holds no {what} to go on with (no checkpoints/consolidated.ckpt); run without --resume",
+            dir.display()
+        );
+    }
+    let source = sheardem::lab::task::StudySource {
+        scenario: path.clone(),
+        set: lab.model.set.clone(),
+        measured: lab.measured.clone(),
+        work: dir.clone(),
+        seed: lab.seed,
+    }
+    .absolute()?;
     let mut progress = sheardem::protocol::progress::Progress::new(quiet);
-    sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)
+    Ok(
+        sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)?
+            .with_executor(executor, Some(source)),
+    )
 }
 
 /// The scenario with its `--set` overrides and the calibrated effect, as a file the next run

@@ -2,11 +2,12 @@
 //!
 //! One-parameter effects are fitted on a bounded interval (the catalogue's range, narrowed to
 //! four times the probe value, or around a start value such as diagnose's estimate) by
-//! refinement around the best point, two runs at a time in parallel: the start value and the
-//! middle of its wider side (the thirds of the interval without a start) first, then the
-//! midpoints between the best point and its neighbours, halving the spacing every round. Switches are compared on against off. Every evaluation is a run and
-//! appears in the history with its error.
-use super::probe::Study;
+//! refinement around the best point, two runs a round in parallel (more with
+//! [`calibrate_batched`], for a cluster): the start value and the middle of its wider side
+//! (the thirds of the interval without a start) first, then the midpoints between the best
+//! point and its neighbours, halving the spacing every round. Switches are compared on
+//! against off. Every evaluation is a run and appears in the history with its error.
+use super::probe::{ClusterLog, Study, StudyRun};
 use anyhow::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -36,16 +37,34 @@ pub struct Calibration {
     pub error_after: f64,
     /// Every evaluation in order.
     pub history: Vec<Iteration>,
+    /// What the runs on a cluster went through (absent for local runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<ClusterLog>,
 }
 
-/// Calibrate `effect`; `report` is called after every evaluation.
+/// Calibrate `effect`, two runs a round; `report` is called after every evaluation.
 pub fn calibrate(
     study: &Study,
     effect: &str,
     start: Option<f64>,
     iterations: usize,
+    report: impl FnMut(&Iteration),
+) -> Result<Calibration> {
+    calibrate_batched(study, effect, start, iterations, 2, report)
+}
+
+/// [`calibrate`] with `batch` runs a round (at least 2): a cluster with N slots evaluates N
+/// points of the bracket at once, the first round spread over it, every later round on both
+/// sides of the best point so far.
+pub fn calibrate_batched(
+    study: &Study,
+    effect: &str,
+    start: Option<f64>,
+    iterations: usize,
+    batch: usize,
     mut report: impl FnMut(&Iteration),
 ) -> Result<Calibration> {
+    let batch = batch.max(2);
     let Some(info) = study.catalogue.info(effect).cloned() else {
         let names: Vec<&str> = study.catalogue.infos().map(|i| i.name).collect();
         bail!(
@@ -62,7 +81,13 @@ pub fn calibrate(
             info.params.len()
         );
     }
-    let base = study.score(None, &BTreeMap::new(), "calibrate-before")?;
+    let before = StudyRun::AsIs {
+        tag: "calibrate-before".into(),
+    };
+    let base = study
+        .run_batch(std::slice::from_ref(&before))
+        .pop()
+        .expect("one run, one result")?;
     let mut history = vec![Iteration {
         params: BTreeMap::new(),
         error: base.error,
@@ -82,14 +107,20 @@ pub fn calibrate(
                 m
             })
             .collect();
-        let scored: Vec<Result<f64>> = super::probe::run_all(
-            &params,
-            |_| 0,
-            |i, m| {
-                let tag = format!("calibrate-{:02}", n0 + i);
-                study.score(Some(effect), m, &tag).map(|s| s.error)
-            },
-        );
+        let runs: Vec<StudyRun> = params
+            .iter()
+            .enumerate()
+            .map(|(i, m)| StudyRun::Probe {
+                effect: effect.into(),
+                params: m.clone(),
+                tag: format!("calibrate-{:02}", n0 + i),
+            })
+            .collect();
+        let scored: Vec<Result<f64>> = study
+            .run_batch(&runs)
+            .into_iter()
+            .map(|r| r.map(|s| s.error))
+            .collect();
         let mut out = Vec::new();
         for (m, e) in params.into_iter().zip(scored) {
             let (error, failed) = match e {
@@ -109,7 +140,7 @@ pub fn calibrate(
     };
     let Some(p) = info.params.first() else {
         eval(&[None], &mut history)?;
-        return finish(effect, history);
+        return finish(effect, history, study.cluster_log());
     };
     let lo0 = p.default.unwrap_or(p.min).max(p.min);
     // a parameter whose range spans many decades of its probe (a stiffness, a force) is
@@ -133,12 +164,7 @@ pub fn calibrate(
     let mut left = iterations.max(1);
     while left > 0 {
         let round: Vec<f64> = if tried.is_empty() {
-            match start.map(to).filter(|u| *u > lo && *u < hi) {
-                // the start itself (diagnose's estimate), and the middle of its wider side
-                Some(u) if u - lo > hi - u => vec![u, 0.5 * (lo + u)],
-                Some(u) => vec![u, 0.5 * (u + hi)],
-                None => vec![lo + (hi - lo) / 3.0, lo + 2.0 * (hi - lo) / 3.0],
-            }
+            first_round(start.map(to).filter(|u| *u > lo && *u < hi), lo, hi, batch)
         } else {
             let b = tried
                 .iter()
@@ -155,12 +181,12 @@ pub fn calibrate(
                     .find(|t| t.0 == u)
                     .map_or(f64::INFINITY, |t| t.1)
             };
-            let (a, c) = (0.5 * (l + b.0), 0.5 * (b.0 + r));
-            // one run left: the side whose neighbour scored better
-            if left == 1 && err(r) < err(l) {
-                vec![c, a]
+            let (below, above) = around(l, b.0, r, batch);
+            // fewer runs left than a round: the side whose neighbour scored better first
+            if left < batch && err(r) < err(l) {
+                above.into_iter().chain(below).collect()
             } else {
-                vec![a, c]
+                below.into_iter().chain(above).collect()
             }
         };
         let round: Vec<f64> = round.into_iter().take(left).collect();
@@ -169,13 +195,46 @@ pub fn calibrate(
         left -= round.len();
         tried.extend(round.into_iter().zip(errors));
     }
-    finish(effect, history)
+    finish(effect, history, study.cluster_log())
+}
+
+/// The first round's points in the bracket `(lo, hi)`: the start itself (diagnose's
+/// estimate) and, for two runs, the middle of its wider side, for more the bracket's
+/// `batch`-ths; without a start, `batch` points evenly inside the bracket (its thirds for two).
+fn first_round(start: Option<f64>, lo: f64, hi: f64, batch: usize) -> Vec<f64> {
+    let even = |n: usize| (1..=n).map(move |k| lo + (hi - lo) * k as f64 / (n + 1) as f64);
+    match start {
+        Some(u) if batch == 2 && u - lo > hi - u => vec![u, 0.5 * (lo + u)],
+        Some(u) if batch == 2 => vec![u, 0.5 * (u + hi)],
+        Some(u) => std::iter::once(u)
+            .chain((1..batch).map(|k| lo + (hi - lo) * k as f64 / batch as f64))
+            .collect(),
+        None => even(batch).collect(),
+    }
+}
+
+/// A later round's points: evenly between the best point `b` and its neighbours `l` and
+/// `r`, half of `batch` on each side (the midpoints for two).
+fn around(l: f64, b: f64, r: f64, batch: usize) -> (Vec<f64>, Vec<f64>) {
+    let nl = batch.div_ceil(2);
+    let nr = batch - nl;
+    let below = (1..=nl)
+        .map(|k| l + (b - l) * k as f64 / (nl + 1) as f64)
+        .collect();
+    let above = (1..=nr)
+        .map(|k| b + (r - b) * k as f64 / (nr + 1) as f64)
+        .collect();
+    (below, above)
 }
 
 /// The best run with the effect (the history's first entry is the run without it): its
 /// parameters and error, beside the error without the effect. Fails when every run with the
 /// effect failed.
-fn finish(effect: &str, history: Vec<Iteration>) -> Result<Calibration> {
+fn finish(
+    effect: &str,
+    history: Vec<Iteration>,
+    cluster: Option<ClusterLog>,
+) -> Result<Calibration> {
     let Some(best) = history[1..]
         .iter()
         .filter(|it| it.failed.is_none())
@@ -194,5 +253,26 @@ fn finish(effect: &str, history: Vec<Iteration>) -> Result<Calibration> {
         error_before: history[0].error,
         error_after: best.error,
         history,
+        cluster,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{around, first_round};
+
+    #[test]
+    fn two_runs_a_round_keep_the_thirds_and_midpoints_and_more_spread_evenly() {
+        assert_eq!(first_round(None, 0.0, 3.0, 2), vec![1.0, 2.0]);
+        assert_eq!(first_round(Some(2.0), 0.0, 3.0, 2), vec![2.0, 1.0]);
+        assert_eq!(first_round(None, 0.0, 5.0, 4), vec![1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(
+            first_round(Some(0.5), 0.0, 4.0, 4),
+            vec![0.5, 1.0, 2.0, 3.0]
+        );
+        assert_eq!(around(0.0, 1.0, 3.0, 2), (vec![0.5], vec![2.0]));
+        let (below, above) = around(0.0, 3.0, 6.0, 5);
+        assert_eq!(below, vec![0.75, 1.5, 2.25]);
+        assert_eq!(above, vec![4.0, 5.0]);
+    }
 }

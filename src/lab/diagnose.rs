@@ -10,7 +10,7 @@
 //! between packings, below which no error is explained. Runs go in parallel and share the
 //! consolidated specimen when the effect acts only during shear.
 pub use super::parabola::parabola_through;
-use super::probe::{Scored, Study};
+use super::probe::{ClusterLog, Scored, Study, StudyRun};
 use crate::effects::EffectInfo;
 use anyhow::{Context, Result};
 use serde::Serialize;
@@ -49,6 +49,9 @@ pub struct Diagnosis {
     pub failed_runs: Vec<FailedRun>,
     /// Runs taken from an earlier diagnosis in the same output directory.
     pub reused_runs: usize,
+    /// What the runs on a cluster went through (absent for local runs).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cluster: Option<ClusterLog>,
 }
 
 /// A run of the diagnosis that failed.
@@ -65,16 +68,6 @@ pub struct FailedRun {
 /// Parameters of one probe and its score.
 type ProbeRun = (BTreeMap<String, f64>, Scored);
 
-/// A run of the diagnosis.
-enum Job {
-    /// The scenario as it is, on the model's packing.
-    AsIs,
-    /// The scenario as it is, on another packing (for the scatter).
-    Packing(u64),
-    /// One more effect at these parameters, in this sub-folder.
-    Probe(String, BTreeMap<String, f64>, String),
-}
-
 /// Seed offsets of the two extra packings that measure the scatter between packings.
 const SCATTER_SEEDS: [u64; 2] = [7919, 15838];
 
@@ -86,35 +79,30 @@ const REPLACEMENTS: u64 = 3;
 /// How many of the best parametric candidates get one more run at their estimate.
 const REFINED: usize = 3;
 
-/// Run the jobs in parallel, the ones that prepare a specimen of their own (another packing,
-/// an effect that acts from the preparation on) before the ones that shear the study's.
-fn run_jobs(study: &Study, jobs: &[Job]) -> Vec<Result<Scored>> {
-    let prepares = |j: &Job| match j {
-        Job::AsIs => false,
-        Job::Packing(_) => true,
-        Job::Probe(e, ..) => study.catalogue.info(e).is_some_and(|i| !i.shear_only),
-    };
-    super::probe::run_all(
-        jobs,
-        |j| prepares(j) as u32,
-        |_, j| match j {
-            Job::AsIs => study.score(None, &BTreeMap::new(), "baseline"),
-            Job::Packing(seed) => study.score_packing(*seed, &format!("packing-{seed}")),
-            Job::Probe(e, p, tag) => study.score(Some(e), p, tag),
-        },
-    )
+/// A probe of `effect` at `params` in sub-folder `tag`.
+fn probe(effect: &str, params: BTreeMap<String, f64>, tag: String) -> StudyRun {
+    StudyRun::Probe {
+        effect: effect.into(),
+        params,
+        tag,
+    }
 }
 
 /// Run more probes of effects already probed, adding them to their runs; a probe that fails
 /// is reported in `failed`.
 fn probe_more(
     study: &Study,
-    jobs: &[Job],
+    jobs: &[StudyRun],
     by_effect: &mut BTreeMap<String, Vec<ProbeRun>>,
     failed: &mut Vec<FailedRun>,
 ) {
-    for (job, r) in jobs.iter().zip(run_jobs(study, jobs)) {
-        let Job::Probe(effect, params, tag) = job else {
+    for (job, r) in jobs.iter().zip(study.run_batch(jobs)) {
+        let StudyRun::Probe {
+            effect,
+            params,
+            tag,
+        } = job
+        else {
             continue;
         };
         match r {
@@ -150,14 +138,16 @@ fn scatter_packings(
         if pending.is_empty() {
             break;
         }
-        let jobs: Vec<Job> = pending
+        let jobs: Vec<StudyRun> = pending
             .iter()
-            .map(|p| Job::Packing(p.0.wrapping_add(k * REPLACEMENT_STRIDE)))
+            .map(|p| StudyRun::Packing {
+                seed: p.0.wrapping_add(k * REPLACEMENT_STRIDE),
+            })
             .collect();
-        let runs = run_jobs(study, &jobs);
+        let runs = study.run_batch(&jobs);
         let mut still = Vec::new();
         for ((own, last, e), (job, r)) in pending.into_iter().zip(jobs.iter().zip(runs)) {
-            let Job::Packing(next) = *job else {
+            let StudyRun::Packing { seed: next } = *job else {
                 unreachable!("only packings are replaced")
             };
             failed.push(FailedRun {
@@ -220,11 +210,7 @@ fn reach_out(
             let falling = runs.iter().all(|r| r.1.error >= far.1.error) && far.1.error < 0.98 * e0;
             if falling && x > 0.0 && x < p.max {
                 let m = BTreeMap::from([(p.name.to_string(), (4.0 * x).min(p.max))]);
-                jobs.push(Job::Probe(
-                    info.name.into(),
-                    m,
-                    format!("{}-far{round}", info.name),
-                ));
+                jobs.push(probe(info.name, m, format!("{}-far{round}", info.name)));
             }
         }
         if jobs.is_empty() {
@@ -252,17 +238,17 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         .collect();
     // every run is independent: run them all in parallel
     let seed = study.model_seed();
-    let mut jobs = vec![Job::AsIs];
-    jobs.extend(
-        SCATTER_SEEDS
-            .iter()
-            .map(|o| Job::Packing(seed.wrapping_add(*o))),
-    );
+    let mut jobs = vec![StudyRun::AsIs {
+        tag: "baseline".into(),
+    }];
+    jobs.extend(SCATTER_SEEDS.iter().map(|o| StudyRun::Packing {
+        seed: seed.wrapping_add(*o),
+    }));
     // (the baseline and these packings come first in the results)
     for info in &candidates {
         if info.params.is_empty() {
-            jobs.push(Job::Probe(
-                info.name.into(),
+            jobs.push(probe(
+                info.name,
                 BTreeMap::new(),
                 format!("{}-on", info.name),
             ));
@@ -271,15 +257,11 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
             for (k, x) in [("half", 0.5 * p.probe), ("probe", p.probe)] {
                 let mut m = BTreeMap::new();
                 m.insert(p.name.to_string(), x);
-                jobs.push(Job::Probe(
-                    info.name.into(),
-                    m,
-                    format!("{}-{k}", info.name),
-                ));
+                jobs.push(probe(info.name, m, format!("{}-{k}", info.name)));
             }
         }
     }
-    let mut results = run_jobs(study, &jobs).into_iter();
+    let mut results = study.run_batch(&jobs).into_iter();
     let base = results
         .next()
         .unwrap()
@@ -302,7 +284,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     let mut by_effect: BTreeMap<String, Vec<ProbeRun>> = BTreeMap::new();
     let mut not_applicable: BTreeMap<String, String> = BTreeMap::new();
     for (job, r) in jobs.into_iter().skip(1 + seeds.len()).zip(results) {
-        let Job::Probe(effect, params, _) = job else {
+        let StudyRun::Probe { effect, params, .. } = job else {
             unreachable!("probes follow the baseline and the packings")
         };
         match r {
@@ -332,11 +314,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
                 let x = r.0[p.name];
                 own.insert(info.name, x);
                 let m = BTreeMap::from([(p.name.to_string(), 0.25 * x)]);
-                extra.push(Job::Probe(
-                    info.name.into(),
-                    m,
-                    format!("{}-quarter", info.name),
-                ));
+                extra.push(probe(info.name, m, format!("{}-quarter", info.name)));
             }
             _ => {
                 own.insert(info.name, lo);
@@ -362,7 +340,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
             if !extra
                 .iter()
-                .any(|j| matches!(j, Job::Probe(e, ..) if e == info.name))
+                .any(|j| matches!(j, StudyRun::Probe { effect, .. } if effect == info.name))
             {
                 parabola.insert(info.name, (p.name, estimate_of(info, runs)));
             }
@@ -382,14 +360,14 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         .map(|(name, _)| *name)
         .collect();
     order.sort_by(|a, b| best_error(&by_effect[*a]).total_cmp(&best_error(&by_effect[*b])));
-    let mut second: Vec<Job> = order
+    let mut second: Vec<StudyRun> = order
         .iter()
         .take(REFINED)
         .map(|name| {
             let (k, x) = parabola[name];
             let mut m = BTreeMap::new();
             m.insert(k.to_string(), x);
-            Job::Probe(name.to_string(), m, format!("{name}-estimate"))
+            probe(name, m, format!("{name}-estimate"))
         })
         .collect();
     second.extend(extra);
@@ -403,11 +381,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
                 parabola.insert(info.name, (p.name, x));
                 if runs.iter().all(|r| r.0[p.name] != x) && x != own[info.name] {
                     let m = BTreeMap::from([(p.name.to_string(), x)]);
-                    third.push(Job::Probe(
-                        info.name.into(),
-                        m,
-                        format!("{}-estimate", info.name),
-                    ));
+                    third.push(probe(info.name, m, format!("{}-estimate", info.name)));
                 }
             }
         }
@@ -430,6 +404,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         verdict,
         failed_runs: failed,
         reused_runs: study.reused(),
+        cluster: study.cluster_log(),
     })
 }
 

@@ -7,11 +7,18 @@
 //! - [`probe`]: runs with one more effect, scored against measurements;
 //! - [`diagnose`]: which effect the model lacks, ranked;
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
-//! - [`calibrate`]: fit the chosen effect's parameter.
+//! - [`calibrate`]: fit the chosen effect's parameter;
+//! - [`sweep`]: one scenario over a product of key values and packing seeds;
+//! - [`executor`]: where a study's runs go (this machine, or Slurm), with [`slurm`] (a
+//!   round of runs as one job array) and [`task`] (what one array task does).
 pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
+pub mod executor;
 pub mod measured;
 pub mod parabola;
 pub mod probe;
+pub mod slurm;
+pub mod sweep;
 pub mod synth;
+pub mod task;

@@ -3,12 +3,15 @@
 //! specimen; the others (friction, rolling resistance, ring coupling) need their own
 //! preparation.
 use super::compare::{compare, Comparison};
+use super::executor::Executor;
 use super::measured::{Measured, Sample};
+use super::task::{Plan, StudySource};
 use crate::effects::{self, Catalogue, Effect};
 use crate::protocol::progress::Progress;
 use crate::protocol::shear_test::{self, ConsolidatedSpecimen};
 use crate::scenario::shear::ShearScenario;
 use anyhow::{Context, Result};
+use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -17,6 +20,9 @@ use std::sync::{Arc, Mutex};
 /// The file in a study run's folder that says what the run was: a run whose file matches is
 /// reused when the study runs again into the same output directory.
 const RUN_KEY: &str = "run.key";
+
+/// The file in a run's folder that says which run a cluster task's checkpoints belong to.
+const TASK_KEY: &str = "task.key";
 
 /// What every probe of one study shares.
 pub struct Study {
@@ -40,6 +46,72 @@ pub struct Study {
     done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
     /// Runs taken from an earlier study in the same output directory.
     reused: Arc<AtomicUsize>,
+    /// Runs whose cluster task failed, with the task's error.
+    failed: Arc<Mutex<BTreeMap<String, String>>>,
+    /// Where the runs go.
+    executor: Executor,
+    /// The scenario file, overrides and measurements the study was made from: what a
+    /// cluster task needs to make the study's runs.
+    source: Option<StudySource>,
+    /// What the cluster did: jobs submitted and tasks submitted again.
+    cluster: Arc<Mutex<ClusterLog>>,
+}
+
+/// What a study's runs on a cluster went through.
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct ClusterLog {
+    /// The job arrays submitted (or found running from an earlier driver), in order.
+    pub jobs: Vec<u64>,
+    /// Tasks submitted again after ending without a result.
+    pub resubmitted_tasks: usize,
+}
+
+/// One run a study makes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "run", rename_all = "snake_case")]
+pub enum StudyRun {
+    /// The scenario as it is, on the model's packing, in sub-folder `tag`.
+    AsIs {
+        /// Sub-folder.
+        tag: String,
+    },
+    /// The scenario as it is, prepared from another packing seed, in `packing-SEED`.
+    Packing {
+        /// Packing seed.
+        seed: u64,
+    },
+    /// One more effect at these parameters, in sub-folder `tag`.
+    Probe {
+        /// Effect name.
+        effect: String,
+        /// Its parameters.
+        params: BTreeMap<String, f64>,
+        /// Sub-folder.
+        tag: String,
+    },
+}
+
+impl StudyRun {
+    /// The run's sub-folder in the study's output directory.
+    pub fn tag(&self) -> String {
+        match self {
+            StudyRun::AsIs { tag } | StudyRun::Probe { tag, .. } => tag.clone(),
+            StudyRun::Packing { seed } => format!("packing-{seed}"),
+        }
+    }
+
+    /// What the run is, whatever its folder: runs with the same key give the same channels.
+    fn key(&self) -> String {
+        match self {
+            StudyRun::AsIs { .. } => {
+                format!("{:?} {:?}", None::<&str>, BTreeMap::<String, f64>::new())
+            }
+            StudyRun::Packing { seed } => format!("packing {seed}"),
+            StudyRun::Probe { effect, params, .. } => {
+                format!("{:?} {params:?}", Some(effect.as_str()))
+            }
+        }
+    }
 }
 
 /// One scored run.
@@ -85,26 +157,66 @@ impl Study {
         catalogue: Catalogue,
         progress: &mut Progress,
     ) -> Result<Self> {
-        let mut configured = scenario.clone();
-        shear_test::prepare_scenario_with(&mut configured, &catalogue)?;
         std::fs::create_dir_all(work)
             .with_context(|| format!("cannot create {}", work.display()))?;
-        // the consolidated specimen is kept in the output directory: a study run again into
-        // it starts from there instead of preparing it again
+        Self::open(
+            scenario,
+            scenario_dir,
+            measured,
+            work,
+            seed,
+            catalogue,
+            Some(progress),
+        )
+    }
+
+    /// The study rebuilt by a cluster task: the consolidated specimen must be the one the
+    /// driver saved in `work` (a task never prepares it: many tasks would at once).
+    pub fn from_saved(
+        scenario: ShearScenario,
+        scenario_dir: &Path,
+        measured: Measured,
+        work: &Path,
+        seed: Option<u64>,
+        catalogue: Catalogue,
+    ) -> Result<Self> {
+        Self::open(
+            scenario,
+            scenario_dir,
+            measured,
+            work,
+            seed,
+            catalogue,
+            None,
+        )
+        .context("the study's consolidated specimen, which its driver saves before any task starts")
+    }
+
+    /// The study with the consolidated specimen kept in `work` (a study run again into it
+    /// starts from there), or, given `prepare`, one prepared now and kept there.
+    fn open(
+        scenario: ShearScenario,
+        scenario_dir: &Path,
+        measured: Measured,
+        work: &Path,
+        seed: Option<u64>,
+        catalogue: Catalogue,
+        prepare: Option<&mut Progress>,
+    ) -> Result<Self> {
+        let mut configured = scenario.clone();
+        shear_test::prepare_scenario_with(&mut configured, &catalogue)?;
         let checkpoint = work.join("checkpoints").join("consolidated.ckpt");
         let fingerprint = configured.consolidation_fingerprint(seed.unwrap_or(configured.seed));
-        let specimen = match ConsolidatedSpecimen::load(
-            configured.clone(),
-            scenario_dir,
-            &checkpoint,
-            &fingerprint,
-        ) {
-            Ok(s) => s,
-            Err(_) => {
+        let saved =
+            ConsolidatedSpecimen::load(configured.clone(), scenario_dir, &checkpoint, &fingerprint);
+        let specimen = match (saved, prepare) {
+            (Ok(s), _) => s,
+            (Err(_), Some(progress)) => {
                 let s = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
                 s.save(&checkpoint, &fingerprint)?;
                 s
             }
+            (Err(e), None) => return Err(e),
         };
         Ok(Self {
             scenario,
@@ -116,11 +228,32 @@ impl Study {
             seed,
             done: Arc::new(Mutex::new(BTreeMap::new())),
             reused: Arc::new(AtomicUsize::new(0)),
+            failed: Arc::new(Mutex::new(BTreeMap::new())),
+            executor: Executor::Local,
+            source: None,
+            cluster: Arc::new(Mutex::new(ClusterLog::default())),
         })
     }
 
-    /// The same model against other measurements, its new runs under `work`: the runs
-    /// already made (they do not depend on the data) are scored again, not run again.
+    /// The study with its runs going to `executor`; `source` says where its model and
+    /// measurements come from (the Slurm executor needs it).
+    pub fn with_executor(mut self, executor: Executor, source: Option<StudySource>) -> Self {
+        self.executor = executor;
+        self.source = source;
+        self
+    }
+
+    /// What the study's runs on a cluster went through (nothing for local runs).
+    pub fn cluster_log(&self) -> Option<ClusterLog> {
+        match self.executor {
+            Executor::Local => None,
+            Executor::Slurm(_) => Some(self.cluster.lock().unwrap().clone()),
+        }
+    }
+
+    /// The same model against other measurements, its new runs under `work` (on this
+    /// machine): the runs already made (they do not depend on the data) are scored again,
+    /// not run again.
     pub fn with_measured(&self, measured: Measured, work: &Path) -> Result<Self> {
         std::fs::create_dir_all(work)
             .with_context(|| format!("cannot create {}", work.display()))?;
@@ -134,6 +267,12 @@ impl Study {
             seed: self.seed,
             done: Arc::clone(&self.done),
             reused: Arc::clone(&self.reused),
+            failed: Arc::clone(&self.failed),
+            // its new runs are made here: a cluster's tasks would need the specimen and the
+            // measurements in files of their own
+            executor: Executor::Local,
+            source: None,
+            cluster: Arc::clone(&self.cluster),
         })
     }
 
@@ -154,31 +293,154 @@ impl Study {
         params: &BTreeMap<String, f64>,
         tag: &str,
     ) -> Result<Scored> {
-        self.once(format!("{effect:?} {params:?}"), tag, || {
-            self.score_new(effect, params, tag)
-        })
+        let run = match effect {
+            None => StudyRun::AsIs { tag: tag.into() },
+            Some(e) => StudyRun::Probe {
+                effect: e.into(),
+                params: params.clone(),
+                tag: tag.into(),
+            },
+        };
+        self.score_run(&run)
     }
 
-    /// A run's channels from the record, or from a finished run of the same study in
-    /// sub-folder `tag` (a study run again into the same output directory), or run now and
-    /// recorded; scored against the measurements.
-    fn once(
-        &self,
-        key: String,
-        tag: &str,
-        run: impl FnOnce() -> Result<PathBuf>,
-    ) -> Result<Scored> {
+    /// One run, made on this machine unless it was made before; scored.
+    pub fn score_run(&self, run: &StudyRun) -> Result<Scored> {
+        self.once(run, || self.make(run, false))
+    }
+
+    /// The runs of one round, made where the study's executor puts them, scored in their
+    /// order: on this machine's pool (the ones that prepare a specimen of their own first), or
+    /// as one Slurm job array whose tasks write the same files.
+    pub fn run_batch(&self, runs: &[StudyRun]) -> Vec<Result<Scored>> {
+        if let Executor::Slurm(opts) = &self.executor {
+            if let Err(e) = self.on_cluster(opts, runs) {
+                let why = format!("{e:#}");
+                return runs.iter().map(|_| Err(anyhow::anyhow!("{why}"))).collect();
+            }
+        }
+        let prepares = |r: &StudyRun| match r {
+            StudyRun::AsIs { .. } => false,
+            StudyRun::Packing { .. } => true,
+            StudyRun::Probe { effect, .. } => {
+                self.catalogue.info(effect).is_some_and(|i| !i.shear_only)
+            }
+        };
+        run_all(runs, |r| prepares(r) as u32, |_, r| self.score_run(r))
+    }
+
+    /// Make on the cluster the runs of `runs` not made before; a run whose task failed is
+    /// recorded with its error, so that scoring it reports the error instead of running it.
+    fn on_cluster(&self, opts: &super::executor::SlurmOptions, runs: &[StudyRun]) -> Result<()> {
+        // the plan holds every run of the round, made or not, so that a driver started again
+        // writes the same plan and finds the job it had submitted for it
+        let mut planned: Vec<StudyRun> = Vec::new();
+        for r in runs {
+            if !planned.iter().any(|p| p.tag() == r.tag()) {
+                planned.push(r.clone());
+            }
+        }
+        let known = |r: &StudyRun| self.done.lock().unwrap().contains_key(&r.key());
+        let mut any = false;
+        for r in &planned {
+            if known(r) {
+                continue;
+            }
+            match self.finished(&r.key(), &r.tag()) {
+                Some(s) => {
+                    self.reused.fetch_add(1, Ordering::Relaxed);
+                    self.done.lock().unwrap().insert(r.key(), s);
+                }
+                None => any = true,
+            }
+        }
+        if !any {
+            return Ok(());
+        }
+        let source = self.source.clone().context(
+            "the Slurm executor needs the study's scenario and measurement files (a study made by the command line has them)",
+        )?;
+        let plan = Plan::Study {
+            source,
+            runs: planned.clone(),
+        };
+        let finished = |i: usize| {
+            let r = &planned[i];
+            known(r)
+                || std::fs::read_to_string(self.work.join(r.tag()).join(RUN_KEY)).ok()
+                    == Some(self.run_key(&r.key()))
+        };
+        let outcome = super::slurm::run_round(opts, &plan, &self.work.join("slurm"), &finished)?;
+        {
+            let mut log = self.cluster.lock().unwrap();
+            log.jobs.extend(&outcome.jobs);
+            log.resubmitted_tasks += outcome.resubmitted;
+        }
+        for (r, error) in planned.iter().zip(outcome.errors) {
+            if known(r) {
+                continue;
+            }
+            let made = match (self.finished(&r.key(), &r.tag()), error) {
+                (Some(s), _) => Ok(s),
+                (None, Some(e)) => Err(e),
+                (None, None) => Err(format!(
+                    "the Slurm task of {} left no result and no error",
+                    r.tag()
+                )),
+            };
+            match made {
+                Ok(s) => {
+                    self.done.lock().unwrap().insert(r.key(), s);
+                }
+                Err(e) => {
+                    self.failed.lock().unwrap().insert(r.key(), e);
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Make `run` as a cluster task does: checkpointing as it goes, and going on from the
+    /// checkpoint an earlier attempt of the same task left.
+    pub fn make_resumable(&self, run: &StudyRun) -> Result<()> {
+        if self.finished(&run.key(), &run.tag()).is_some() {
+            return Ok(());
+        }
+        // checkpoints another run left in this folder (an earlier study with other
+        // parameters) are not this run's
+        let dir = self.work.join(run.tag());
+        let key = self.run_key(&run.key());
+        let attempt = dir.join(TASK_KEY);
+        if std::fs::read_to_string(&attempt).ok().as_deref() != Some(key.as_str()) {
+            let _ = std::fs::remove_dir_all(dir.join("checkpoints"));
+            std::fs::create_dir_all(&dir)
+                .with_context(|| format!("cannot create {}", dir.display()))?;
+            crate::output::write_atomic(&attempt, key.as_bytes())?;
+        }
+        let dir = self.make(run, true)?;
+        crate::output::write_atomic(&dir.join(RUN_KEY), self.run_key(&run.key()).as_bytes())
+    }
+
+    /// A run's channels from the record, or from a finished run of the same study in its
+    /// sub-folder (a study run again into the same output directory), or made now by `make`
+    /// and recorded; scored against the measurements. A run whose cluster task failed
+    /// reports the task's error.
+    fn once(&self, run: &StudyRun, make: impl FnOnce() -> Result<PathBuf>) -> Result<Scored> {
+        let key = run.key();
+        if let Some(e) = self.failed.lock().unwrap().get(&key) {
+            anyhow::bail!("{e}");
+        }
         let known = self.done.lock().unwrap().get(&key).cloned();
         let samples = match known {
             Some(s) => s,
             None => {
-                let s = match self.finished(&key, tag) {
+                let s = match self.finished(&key, &run.tag()) {
                     Some(s) => {
                         self.reused.fetch_add(1, Ordering::Relaxed);
                         s
                     }
                     None => {
-                        let dir = run()?;
+                        let dir = make()?;
                         let s = super::synth::read_run(&dir)?;
                         crate::output::write_atomic(
                             &dir.join(RUN_KEY),
@@ -215,87 +477,91 @@ impl Study {
         self.reused.load(Ordering::Relaxed)
     }
 
-    fn score_new(
-        &self,
-        effect: Option<&str>,
-        params: &BTreeMap<String, f64>,
-        tag: &str,
-    ) -> Result<PathBuf> {
-        let out = self.work.join(tag);
+    /// Make `run` into its sub-folder; `resumable`: with checkpoints, going on from an
+    /// earlier attempt's (a cluster task's way; the result is the same).
+    fn make(&self, run: &StudyRun, resumable: bool) -> Result<PathBuf> {
+        let out = self.work.join(run.tag());
         crate::output::prepare_dir(&out, true)?;
-        let mut progress = Progress::silent();
-        let sim_dir = match effect {
-            None => {
-                shear_test::shear(
-                    &self.specimen,
-                    self.own_effects(&self.scenario)?,
-                    &out,
-                    &mut progress,
-                )?;
-                out.clone()
+        let (sc, seed, list) = match run {
+            StudyRun::AsIs { .. } => {
+                let list = self.own_effects(&self.scenario)?;
+                return self.shear_shared(list, &out, run, resumable);
             }
-            Some(name) => {
+            StudyRun::Packing { seed } => {
+                let mut sc = self.scenario.clone();
+                let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
+                (sc, Some(*seed), list)
+            }
+            StudyRun::Probe { effect, params, .. } => {
                 let info = self
                     .catalogue
-                    .info(name)
-                    .with_context(|| format!("unknown effect `{name}`"))?;
+                    .info(effect)
+                    .with_context(|| format!("unknown effect `{effect}`"))?;
                 let mut table = toml::Table::new();
                 for (k, v) in params {
                     table.insert(k.clone(), toml::Value::Float(*v));
                 }
                 let mut sc = self.scenario.clone();
                 sc.effects
-                    .insert(name.to_string(), toml::Value::Table(table));
+                    .insert(effect.to_string(), toml::Value::Table(table));
                 if info.shear_only {
                     // same consolidated specimen, one more effect in shear
                     let list = self.own_effects(&sc)?;
                     for e in &list {
                         e.configure(&mut sc)?;
                     }
-                    shear_test::shear(&self.specimen, list, &out, &mut progress)?;
-                } else {
-                    let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
-                    let run = shear_test::ShearRun {
-                        scenario: sc,
-                        scenario_dir: &self.scenario_dir,
-                        out: &out,
-                        seed: self.seed,
-                        progress,
-                        checkpoint: None,
-                        resume: false,
-                    };
-                    shear_test::run(run, list)?;
+                    return self.shear_shared(list, &out, run, resumable);
                 }
-                out.clone()
+                let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
+                (sc, self.seed, list)
             }
         };
-        Ok(sim_dir)
-    }
-
-    /// The scenario as it is, prepared from another packing seed (its own preparation and
-    /// consolidation), in sub-folder `tag`.
-    pub fn score_packing(&self, seed: u64, tag: &str) -> Result<Scored> {
-        self.once(format!("packing {seed}"), tag, || {
-            self.score_packing_new(seed, tag)
-        })
-    }
-
-    fn score_packing_new(&self, seed: u64, tag: &str) -> Result<PathBuf> {
-        let out = self.work.join(tag);
-        crate::output::prepare_dir(&out, true)?;
-        let mut sc = self.scenario.clone();
-        let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
-        let run = shear_test::ShearRun {
+        let checkpoint = resumable.then(|| {
+            let fp = sc.consolidation_fingerprint(seed.unwrap_or(sc.seed));
+            (out.join("checkpoints").join("consolidated.ckpt"), fp)
+        });
+        let shear_run = shear_test::ShearRun {
             scenario: sc,
             scenario_dir: &self.scenario_dir,
             out: &out,
-            seed: Some(seed),
+            seed,
             progress: Progress::silent(),
-            checkpoint: None,
-            resume: false,
+            checkpoint,
+            resume: resumable,
         };
-        shear_test::run(run, list)?;
+        shear_test::run(shear_run, list)?;
         Ok(out)
+    }
+
+    /// Shear the study's consolidated specimen with `list` into `out`.
+    fn shear_shared(
+        &self,
+        list: Vec<Box<dyn Effect>>,
+        out: &Path,
+        run: &StudyRun,
+        resumable: bool,
+    ) -> Result<PathBuf> {
+        let mut progress = Progress::silent();
+        if resumable {
+            let fingerprint = self.run_key(&run.key());
+            shear_test::shear_resumable(
+                &self.specimen,
+                list,
+                out,
+                &mut progress,
+                &self.scenario_dir,
+                &fingerprint,
+            )?;
+        } else {
+            shear_test::shear(&self.specimen, list, out, &mut progress)?;
+        }
+        Ok(out.to_path_buf())
+    }
+
+    /// The scenario as it is, prepared from another packing seed (its own preparation and
+    /// consolidation), in sub-folder `packing-SEED`.
+    pub fn score_packing(&self, seed: u64) -> Result<Scored> {
+        self.score_run(&StudyRun::Packing { seed })
     }
 
     /// The packing seed the model runs with.

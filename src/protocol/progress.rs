@@ -64,6 +64,16 @@ impl Progress {
         let _ = e.flush();
     }
 
+    /// Show `text` as the current line (a study's round: how many runs are done).
+    pub fn status(&mut self, text: &str) {
+        if !self.enabled {
+            return;
+        }
+        let mut e = std::io::stderr();
+        let _ = write!(e, "\r\x1b[2K{text}");
+        let _ = e.flush();
+    }
+
     /// End the current line.
     pub fn finish_line(&mut self) {
         if self.enabled {

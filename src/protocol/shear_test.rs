@@ -110,11 +110,10 @@ pub fn prepare_scenario_with(
     Ok(list)
 }
 
-/// Shear a copy of a consolidated specimen with `effects_list`, writing shear.csv, rings.csv
-/// and summary.json into `out`.
 pub use super::consolidate::consolidate;
 
-/// Shear-PLACEHOLDER
+/// Shear a copy of a consolidated specimen with `effects_list`, writing shear.csv, rings.csv
+/// and summary.json into `out`.
 pub fn shear(
     specimen: &ConsolidatedSpecimen,
     effects_list: Vec<Box<dyn Effect>>,
@@ -122,6 +121,50 @@ pub fn shear(
     progress: &mut Progress,
 ) -> Result<ShearSummary> {
     shear_with(specimen, effects_list, out, progress, None, None)
+}
+
+/// [`shear`] that can be stopped and started again (a cluster task's way): it checkpoints
+/// to `out/checkpoints/shear.ckpt` every `simulation.checkpoint_interval_s`, and goes on
+/// from a checkpoint an earlier attempt left there with the same `fingerprint` (what the run
+/// is: its effects and their parameters). The result is the same as [`shear`]'s.
+pub fn shear_resumable(
+    specimen: &ConsolidatedSpecimen,
+    effects_list: Vec<Box<dyn Effect>>,
+    out: &Path,
+    progress: &mut Progress,
+    scenario_dir: &Path,
+    fingerprint: &str,
+) -> Result<ShearSummary> {
+    let sc = &specimen.stages.sc;
+    let path = out.join("checkpoints").join("shear.ckpt");
+    let fp = format!(
+        "{fingerprint}\nshear {:?}\nmeasurement {:?}",
+        sc.shear, sc.measurement
+    );
+    if path.exists() {
+        if let Ok((earlier, Some(ls))) =
+            ConsolidatedSpecimen::load_any(sc.clone(), scenario_dir, &path, &fp)
+        {
+            if ShearFiles::can_reopen(out, &ls) {
+                return shear_with(
+                    &earlier,
+                    effects_list,
+                    out,
+                    progress,
+                    Some((path, fp)),
+                    Some(ls),
+                );
+            }
+        }
+    }
+    shear_with(
+        specimen,
+        effects_list,
+        out,
+        progress,
+        Some((path, fp)),
+        None,
+    )
 }
 
 /// [`shear`], writing a checkpoint to `checkpoint` (path, fingerprint) every

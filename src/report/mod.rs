@@ -8,6 +8,7 @@
 //! data-points>` giving the range of the data it shows, so a test (or a script) can check a
 //! plot against the CSV it came from.
 pub mod plot;
+pub mod sweep;
 
 use crate::lab::compare::{compare, Comparison};
 use crate::lab::measured::{self, Measured};

@@ -598,6 +598,14 @@ impl ShearScenario {
         if !(sh.target_strain_pct > 0.0) || !(sh.output_interval_strain_pct > 0.0) {
             bail!("shear.target_strain_pct and shear.output_interval_strain_pct must be positive");
         }
+        // the contact laws are checked by building them, as the run will: a bad friction or
+        // law is refused here, before anything runs
+        let materials = self
+            .materials
+            .iter()
+            .map(|m| m.material())
+            .collect::<Result<Vec<_>>>()?;
+        self.contact.interactions(&materials, &[])?;
         Ok(())
     }
 

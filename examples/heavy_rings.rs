@@ -47,6 +47,7 @@ pub fn catalogue() -> effects::Catalogue {
             physics: "Heavier rings resist being dragged by the specimen.",
             signature: "Larger displacement gaps between rings and caps; tau slightly higher at small strain.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |v| Ok(Box::new(HeavyRings { factor: v["factor"] })),
     );

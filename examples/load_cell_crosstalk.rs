@@ -68,6 +68,7 @@ pub fn catalogue() -> Catalogue {
             physics: "The vertical load cell reads sigma_v + c tau: a share of the shear force leaks into it.",
             signature: "sigma_v (and r_u) off in proportion to tau, tau itself unchanged.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |v| {
             Ok(Box::new(LoadCellCrosstalk {

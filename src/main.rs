@@ -22,7 +22,7 @@ struct Model {
     /// Scenario file (TOML).
     scenario: PathBuf,
     /// Override a scenario key by its dotted path, e.g. --set simulation.dt_s=1e-7 or
-    /// --set effects.cap_friction.mu=0.4 (an unknown key is an error).
+    /// --set device.cap_friction=0.4 (an unknown key is an error).
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
 }

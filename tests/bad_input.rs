@@ -89,13 +89,19 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
         ),
         (
             "effect-range.toml",
-            format!("{good}\n[effects.cap_friction]\nmu = 9.0\n"),
+            format!("{good}\n[effects.vertical_compliance]\nstiffness_n_m = -1.0\n"),
             "outside",
         ),
         (
             "effect-key.toml",
-            format!("{good}\n[effects.cap_friction]\ngrip = 0.3\n"),
+            format!("{good}\n[effects.vertical_compliance]\ngrip = 0.3\n"),
             "grip",
+        ),
+        (
+            // a knob has one name, its scenario key: the old effect name says which
+            "effect-knob.toml",
+            format!("{good}\n[effects.cap_friction]\nmu = 0.4\n"),
+            "write device.cap_friction = 0.4 in the scenario",
         ),
         (
             "dt.toml",

@@ -75,7 +75,8 @@ fn key() -> impl Strategy<Value = String> {
         "shear.mode",
         "shear.csr",
         "measurement.ms_diameter_d50",
-        "effects.ring_friction.mu",
+        "effects.vertical_compliance.stiffness_n_m",
+        "device.ring_friction",
         "effects.nonexistent.x",
         "kind",
     ];

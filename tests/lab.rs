@@ -196,7 +196,7 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     let t = tmp();
     let lab = t.path().join("lab.csv");
     let sc = "scenarios/quick/shear_box/steel-box.toml";
-    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.0, 300);
+    synth_hidden(sc, &lab, "device.ring_friction=0.2", 0.0, 300);
     let cal = t.path().join("cal");
     let json = sheardem_ok(&[
         "calibrate",
@@ -230,12 +230,14 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     // shows 0.14, 0.04, 0.23 at 0.111, 0.124, 0.136), so the fit is only asked to stay in
     // the range of a rough wall; the lab box's suite asks 25 % of the effects it hides
     assert!(fitted > 0.05 && fitted < 0.4, "fitted mu {fitted}");
-    // the calibrated scenario is written beside the runs and loads with the fitted effect
+    // the calibrated scenario is written beside the runs and loads with the fitted friction,
+    // under its one name, the scenario key
     let next = cal.join("calibrated.toml");
     match sheardem::scenario::load(&next, &[]).unwrap() {
         sheardem::scenario::Scenario::Shear(s) => {
-            let mu = s.effects["ring_friction"]["mu"].as_float().unwrap();
+            let mu = s.device.ring_friction;
             assert!((mu - fitted).abs() <= 1e-12 * fitted, "{mu} vs {fitted}");
+            assert!(!s.effects.contains_key("ring_friction"));
         }
         _ => panic!("{} is not a simple-shear scenario", next.display()),
     }
@@ -361,15 +363,24 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         .iter()
         .map(|h| (h, rng.gen_range(h.range.0..=h.range.1)))
         .collect();
-    let set = |h: &Hidden, v: f64| {
-        if h.param.is_empty() {
-            format!("effects.{}.enabled=true", h.effect)
+    // a knob (cap friction, rolling resistance) is hidden through its scenario keys, a
+    // runtime effect through [effects]
+    let catalogue = sheardem::effects::builtin();
+    let set = |h: &Hidden, v: f64| -> Vec<String> {
+        let info = catalogue.info(h.effect).unwrap();
+        if info.is_knob() {
+            info.overrides(&std::collections::BTreeMap::from([(
+                h.param.to_string(),
+                v,
+            )]))
+        } else if h.param.is_empty() {
+            vec![format!("effects.{}.enabled=true", h.effect)]
         } else {
-            format!("effects.{}.{}={v}", h.effect, h.param)
+            vec![format!("effects.{}.{}={v}", h.effect, h.param)]
         }
     };
     // the data sets, the last with nothing hidden
-    let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| vec![set(h, *v)]).collect();
+    let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| set(h, *v)).collect();
     sets.push(Vec::new());
     let seed = load(&[]).seed + 1000;
     // and the measurements of a user's effect, the load cell's crosstalk (coefficient 1)

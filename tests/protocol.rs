@@ -440,7 +440,7 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
     // from the start, the run stopped at 66.7 kPa
     let r = quick(
         "shear_box/lab-box",
-        &["--seed", "1001", "--set", "effects.ring_friction.mu=0.1"],
+        &["--seed", "1001", "--set", "device.ring_friction=0.1"],
     );
     let sv0 = r.summary["sigma_v0_kpa"].as_f64().unwrap();
     assert!((sv0 - 200.0).abs() < 10.0, "sigma'_v0 {sv0} kPa");

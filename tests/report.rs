@@ -154,7 +154,7 @@ fn report_of_a_quick_run_with_measurements() {
     sheardem_ok(&["run", sc, "--out", run.to_str().unwrap(), "--quiet"]);
     // the "laboratory" had rough walls
     let lab = t.path().join("lab.csv");
-    synth_hidden(sc, &lab, "effects.ring_friction.mu=0.2", 0.01, 300);
+    synth_hidden(sc, &lab, "device.ring_friction=0.2", 0.01, 300);
     sheardem_ok(&[
         "report",
         run.to_str().unwrap(),

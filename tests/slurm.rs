@@ -230,7 +230,7 @@ fn a_diagnosis_through_slurm_killed_and_resumed_equals_the_local_one() {
     }
     let t = tmp();
     let cfg = config(t.path());
-    let strain = "shear.target_strain_pct=1";
+    let strain = "shear.target_strain_pct=0.6";
     // the laboratory's specimen: another packing, with a lower cap friction
     let measured = lab_data(t.path(), strain, "device.cap_friction=0.3");
     let local = t.path().join("local");

@@ -142,6 +142,7 @@ fn calibrate_goes_on_past_a_run_that_fails() {
             physics: "nothing",
             signature: "none",
             shear_only: true,
+            keys: Vec::new(),
         },
         picky,
     );

@@ -272,14 +272,28 @@ pub(crate) fn write_calibrated(
     for o in set {
         sheardem::scenario::apply_override(&mut table, o)?;
     }
-    if c.params.is_empty() {
-        sheardem::scenario::apply_override(
-            &mut table,
-            &format!("effects.{}.enabled=true", c.effect),
-        )?;
-    }
-    for (k, v) in &c.params {
-        sheardem::scenario::apply_override(&mut table, &format!("effects.{}.{k}={v:e}", c.effect))?;
+    let catalogue = sheardem::effects::builtin();
+    match catalogue.info(&c.effect).filter(|i| i.is_knob()) {
+        // a knob is written as the scenario keys it sets
+        Some(info) => {
+            for o in info.overrides(&c.params) {
+                sheardem::scenario::apply_override(&mut table, &o)?;
+            }
+        }
+        None => {
+            if c.params.is_empty() {
+                sheardem::scenario::apply_override(
+                    &mut table,
+                    &format!("effects.{}.enabled=true", c.effect),
+                )?;
+            }
+            for (k, v) in &c.params {
+                sheardem::scenario::apply_override(
+                    &mut table,
+                    &format!("effects.{}.{k}={v:e}", c.effect),
+                )?;
+            }
+        }
     }
     let tst = table
         .get("specimen")

@@ -2,6 +2,7 @@
 use crate::*;
 use anyhow::{bail, Context, Result};
 use sheardem::engine::BroadPhaseKind;
+use std::collections::BTreeMap;
 
 pub(crate) fn report(args: ReportArgs) -> Result<()> {
     let ReportArgs { dir, measured } = args;
@@ -36,7 +37,13 @@ pub(crate) fn effects(args: EffectsArgs) -> Result<()> {
                     ""
                 }
             );
-            if i.params.is_empty() {
+            if i.is_knob() {
+                let names: BTreeMap<String, f64> = BTreeMap::new();
+                println!(
+                    "  calibration knob over the scenario keys: {}",
+                    i.overrides(&names).join(", ")
+                );
+            } else if i.params.is_empty() {
                 println!("  switch: [effects.{}] enabled = true", i.name);
             }
             for p in &i.params {

@@ -1,5 +1,5 @@
 //! The built-in effects. Each is a small struct implementing [`Effect`] and one catalogue row.
-use super::{Catalogue, Effect, EffectInfo, Param, RunCtx, Stage};
+use super::{Catalogue, Effect, EffectInfo, KnobKey, KnobValue, Param, RunCtx, Stage};
 use crate::device::{Device, Drive};
 use crate::engine::World;
 use crate::measure::boundary::Channels;
@@ -29,6 +29,22 @@ fn switch() -> Vec<Param> {
     Vec::new()
 }
 
+/// A knob's key set to its parameter `param`.
+fn key(key: &'static str, param: &'static str) -> KnobKey {
+    KnobKey {
+        key,
+        value: KnobValue::Param(param),
+    }
+}
+
+/// A knob's key set to a fixed TOML value.
+fn fixed(key: &'static str, value: &'static str) -> KnobKey {
+    KnobKey {
+        key,
+        value: KnobValue::Fixed(value),
+    }
+}
+
 /// The catalogue of built-in effects.
 pub fn builtin() -> Catalogue {
     let mut c = Catalogue::empty();
@@ -39,6 +55,7 @@ pub fn builtin() -> Catalogue {
             physics: "Uniform rolling resistance (rrlinear bend spring, M_r <= mu_r R* F_n) at every particle contact: stands for grain angularity that spheres lack.",
             signature: "Higher peak and residual tau/sigma'_v, stiffer small-strain response, more dilation (smaller r_u) after phase transformation.",
             shear_only: false,
+            keys: vec![fixed("contact.rolling", "\"rrlinear\""), key("specimen.mu_r", "mu_r")],
         },
         |v| Ok(Box::new(RollingResistance { mu_r: v["mu_r"] })),
     );
@@ -49,6 +66,7 @@ pub fn builtin() -> Catalogue {
             physics: "Per-particle mu_r = multiplier (1 - sphericity) from the TST table (seed eq. 4.4): rolling resistance distributed by shape.",
             signature: "Like uniform rolling resistance but with a broader fabric: changes the cycles to liquefaction and post-peak softening more than the peak.",
             shear_only: false,
+            keys: vec![fixed("contact.rolling", "\"rrlinear\""), key("specimen.mu_r_multiplier", "multiplier")],
         },
         |v| Ok(Box::new(ShapeRollingResistance { multiplier: v["multiplier"] })),
     );
@@ -59,6 +77,7 @@ pub fn builtin() -> Catalogue {
             physics: "Particle-cap friction: how much shear the caps can transmit into the specimen (seed groups A, B, C, D).",
             signature: "Low friction: tau limited by sliding at the caps, early plateau, ring profile with gaps at the caps; high friction: simple shear reaches the specimen.",
             shear_only: false,
+            keys: vec![key("device.cap_friction", "mu")],
         },
         |v| Ok(Box::new(WallFriction { caps: true, mu: v.get("mu").copied() })),
     );
@@ -69,6 +88,7 @@ pub fn builtin() -> Catalogue {
             physics: "Particle-ring friction (Teflon-coated rings are frictionless in the seed): shear carried by the rings instead of the specimen.",
             signature: "tau rises more slowly at small strain, sigma'_v drops less; K changes.",
             shear_only: false,
+            keys: vec![key("device.ring_friction", "mu")],
         },
         |v| Ok(Box::new(WallFriction { caps: false, mu: v.get("mu").copied() })),
     );
@@ -79,6 +99,7 @@ pub fn builtin() -> Catalogue {
             physics: "Coulomb friction between adjacent rings under the weight of the rings above: the stack resists being sheared.",
             signature: "Rings lag behind the caps (displacement gaps), tau slightly higher at small strain.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |v| Ok(Box::new(RingRingFriction { mu: v["mu"] })),
     );
@@ -91,6 +112,10 @@ pub fn builtin() -> Catalogue {
             signature:
                 "Better shear transfer: smaller gaps at the caps, higher tau after the peak.",
             shear_only: false,
+            keys: vec![KnobKey {
+                key: "device.stacked_ring.end_rings_fixed",
+                value: KnobValue::Whole("count"),
+            }],
         },
         |v| {
             Ok(Box::new(EndRingsFixed {
@@ -105,6 +130,7 @@ pub fn builtin() -> Catalogue {
             physics: "Spheres touching the caps at the end of consolidation cannot slide: their x and y move with the cap (seed A-5).",
             signature: "Ring profile follows ideal simple shear; typical undrained response with a clear phase transformation.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |_| Ok(Box::new(CapGlue { glue: true })),
     );
@@ -115,6 +141,7 @@ pub fn builtin() -> Catalogue {
             physics: "Spheres touching the caps at the end of consolidation cannot rotate (seed A-4).",
             signature: "With low cap friction less shear reaches the specimen; the ring profile freezes early.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |_| Ok(Box::new(CapGlue { glue: false })),
     );
@@ -125,6 +152,7 @@ pub fn builtin() -> Catalogue {
             physics: "The top cap rests on a spring during shear (0 = rigid): constant volume is imperfect, the specimen can dilate or contract a little.",
             signature: "Smaller excursions of r_u (both signs), softer stress path.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |v| Ok(Box::new(VerticalCompliance { stiffness: v["stiffness_n_m"], z0: None, f0: 0.0, k0: 0.0 })),
     );
@@ -135,6 +163,7 @@ pub fn builtin() -> Catalogue {
             physics: "Coulomb friction in the horizontal drive, added to the measured shear force (in the direction of motion).",
             signature: "A constant offset of tau that flips sign with the direction of shear; largest relative error at small strain.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |v| Ok(Box::new(DeviceFriction { force: v["force_n"] })),
     );
@@ -145,6 +174,7 @@ pub fn builtin() -> Catalogue {
             physics: "The seed's gravel friction during shear: 0.5 falling to 0.365 by 0.5 % strain, 0.325 from about 1 to 2.5 %, back to 0.365 after 3 % (cyclic: 0.5 to 0.365 in the first cycle). Caps follow the particles.",
             signature: "Higher tau at small strain, a dip at medium strain, recovery at large strain.",
             shear_only: true,
+            keys: Vec::new(),
         },
         |_| Ok(Box::new(FrictionSchedule { path: 0.0, last_gamma: 0.0 })),
     );
@@ -152,9 +182,10 @@ pub fn builtin() -> Catalogue {
         EffectInfo {
             name: "viscous_damping",
             params: vec![p("beta", "-", Some(0.0), 0.0, 1.0, 0.1)],
-            physics: "Contact dashpots in the normal and shear directions with damping ratio beta.",
+            physics: "Contact dashpots in the normal and shear directions with damping ratio beta, in place of the scenario's restitution or damping ratios.",
             signature: "Rate-dependent extra tau that grows with the shear rate; quieter curves.",
             shear_only: false,
+            keys: Vec::new(),
         },
         |v| Ok(Box::new(ViscousDamping { beta: v["beta"] })),
     );

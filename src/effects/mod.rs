@@ -1,8 +1,17 @@
 //! Physical effects: small units that hook into the run, like LAMMPS fixes.
 //!
 //! Every effect, built in or a user's own, implements [`Effect`] and is listed in a
-//! [`Catalogue`]. A scenario switches effects on in its `[effects]` table
-//! (`[effects.cap_friction] mu = 0.4`); `sheardem effects` prints the catalogue.
+//! [`Catalogue`]. A catalogue entry is one of two kinds:
+//! - a **runtime effect** (glue, rotation lock, compliance, drive friction, friction
+//!   schedule, viscous damping, a user's effect): a scenario switches it on in its
+//!   `[effects]` table (`[effects.vertical_compliance] stiffness_n_m = 1e7`);
+//! - a **calibration knob** over scenario keys (cap friction, ring friction, rolling
+//!   resistance, end rings): the physical parameter has one name, its scenario key
+//!   (`device.cap_friction`), which a scenario sets itself; the catalogue entry is how
+//!   diagnose probes it and calibrate fits it ([`EffectInfo::keys`]). Writing a knob in
+//!   `[effects]` is an error that names its key.
+//!
+//! `sheardem effects` prints the catalogue.
 //!
 //! An effect can act at three places:
 //! - [`Effect::configure`]: before the run is built, on the model's parameters (friction,
@@ -103,6 +112,56 @@ pub struct EffectInfo {
     pub signature: &'static str,
     /// Whether it acts only during shear (a diagnosis can then share the consolidated state).
     pub shear_only: bool,
+    /// For a calibration knob, the scenario keys it sets (empty for a runtime effect).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub keys: Vec<KnobKey>,
+}
+
+/// A scenario key a calibration knob sets.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct KnobKey {
+    /// The dotted scenario key.
+    pub key: &'static str,
+    /// What it is set to.
+    pub value: KnobValue,
+}
+
+/// The value a knob gives its key.
+#[derive(Debug, Clone, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum KnobValue {
+    /// The knob's parameter of this name.
+    Param(&'static str),
+    /// The knob's parameter of this name, rounded to a whole number (a count).
+    Whole(&'static str),
+    /// This TOML value, whatever the parameter.
+    Fixed(&'static str),
+}
+
+impl EffectInfo {
+    /// Whether the entry is a calibration knob over scenario keys.
+    pub fn is_knob(&self) -> bool {
+        !self.keys.is_empty()
+    }
+
+    /// The knob's scenario keys at `params`, as `--set` overrides (`device.cap_friction=0.4`);
+    /// a parameter not given shows as `<name>`.
+    pub fn overrides(&self, params: &BTreeMap<String, f64>) -> Vec<String> {
+        self.keys
+            .iter()
+            .map(|k| match &k.value {
+                KnobValue::Param(p) => match params.get(*p) {
+                    Some(v) => format!("{}={v}", k.key),
+                    None => format!("{}=<{p}>", k.key),
+                },
+                KnobValue::Whole(p) => match params.get(*p) {
+                    Some(v) => format!("{}={}", k.key, v.round() as i64),
+                    None => format!("{}=<{p}>", k.key),
+                },
+                KnobValue::Fixed(v) => format!("{}={v}", k.key),
+            })
+            .collect()
+    }
 }
 
 /// Builds an effect from its parameter values.
@@ -195,6 +254,24 @@ impl Catalogue {
                 toml::Value::Boolean(false) => continue,
                 _ => bail!("effects.{name} must be a table ([effects.{name}]) or true/false"),
             };
+            if let Some(info) = self.info(name).filter(|i| i.is_knob()) {
+                let given: BTreeMap<String, f64> = table
+                    .iter()
+                    .filter_map(|(k, v)| {
+                        let x = v.as_float().or_else(|| v.as_integer().map(|i| i as f64))?;
+                        Some((k.clone(), x))
+                    })
+                    .collect();
+                let keys = info.overrides(&given);
+                bail!(
+                    "effects.{name} is not an effect but a scenario key: write {} in the scenario (on the command line, --set {}); diagnose and calibrate still probe and fit it as `{name}`",
+                    keys.iter()
+                        .map(|o| o.replacen('=', " = ", 1))
+                        .collect::<Vec<_>>()
+                        .join(" and "),
+                    keys.join(" --set ")
+                );
+            }
             if let Some(e) = self.make(name, &table)? {
                 out.push(e);
             }

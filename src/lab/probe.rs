@@ -502,8 +502,18 @@ impl Study {
                     table.insert(k.clone(), toml::Value::Float(*v));
                 }
                 let mut sc = self.scenario.clone();
-                sc.effects
-                    .insert(effect.to_string(), toml::Value::Table(table));
+                if info.is_knob() {
+                    // a knob sets its scenario keys, as the scenario file would
+                    let knob = self
+                        .catalogue
+                        .make(effect, &table)?
+                        .context("a probe is switched on")?;
+                    knob.configure(&mut sc)
+                        .with_context(|| format!("effects.{effect}"))?;
+                } else {
+                    sc.effects
+                        .insert(effect.to_string(), toml::Value::Table(table));
+                }
                 if info.shear_only {
                     // same consolidated specimen, one more effect in shear
                     let list = self.own_effects(&sc)?;

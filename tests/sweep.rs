@@ -47,6 +47,14 @@ fn a_sweep_runs_the_product_writes_its_table_and_reuses_finished_runs() {
     assert!(f(&rows[1], "tau_peak_kpa") > 1.2 * f(&rows[0], "tau_peak_kpa"));
     let page = std::fs::read_to_string(out.join("report.html")).unwrap();
     assert!(page.contains("id=\"sweep-tau\"") && page.contains("friction=0.4, seed 1"));
+    // `sheardem report` on the sweep's directory writes the sweep's page again
+    std::fs::remove_file(out.join("report.html")).unwrap();
+    let said = sheardem_ok(&["report", out.to_str().unwrap()]);
+    assert!(said.contains("sweep-tau"), "{said}");
+    assert_eq!(
+        std::fs::read_to_string(out.join("report.html")).unwrap(),
+        page
+    );
     // again into the same directory: nothing is run again
     let before = std::fs::read(out.join("run-001/summary.json")).unwrap();
     let v: serde_json::Value = serde_json::from_str(&sheardem_ok(&args)).unwrap();

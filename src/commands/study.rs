@@ -85,7 +85,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<()> {
     std::fs::create_dir_all(&dir)?;
     let outcome = sweep::run(&points, &executor, &sheardem::effects::builtin())?;
     let csv = sweep::write_csv(&dir, &spec, &points, &outcome)?;
-    sheardem::report::sweep::write(&dir)?;
+    sheardem::report::write(&dir, None)?;
     let failed: Vec<String> = points
         .iter()
         .zip(&outcome.results)

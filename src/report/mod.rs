@@ -737,6 +737,17 @@ const SIZE: (u32, u32) = (560, 360);
 
 /// Write `DIR/report.html` and `DIR/plots/*.svg`; returns the plots' ids.
 pub fn write(dir: &Path, measured_csv: Option<&Path>) -> Result<Vec<String>> {
+    // a sweep's directory gets the sweep's page, not one of its runs'
+    if dir.join("sweep.csv").is_file() {
+        if measured_csv.is_some() {
+            anyhow::bail!(
+                "--measured: {} is a sweep, whose page compares its runs; give one run's folder ({}/run-NNN) to overlay measurements",
+                dir.display(),
+                dir.display()
+            );
+        }
+        return sweep::write(dir);
+    }
     let inputs = Inputs::find(dir, measured_csv)?;
     let r = build(&inputs)?;
     let plots = dir.join("plots");

@@ -6,8 +6,9 @@ use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// Write `dir/report.html` (and the plots under `dir/plots/`) for the sweep in `dir`.
-pub fn write(dir: &Path) -> Result<()> {
+/// Write `dir/report.html` (and the plots under `dir/plots/`) for the sweep in `dir`;
+/// returns the plots' ids.
+pub fn write(dir: &Path) -> Result<Vec<String>> {
     let text = std::fs::read_to_string(dir.join("sweep.csv")).with_context(|| {
         format!(
             "{} is not a sweep's directory (no sweep.csv)",
@@ -76,10 +77,12 @@ pub fn write(dir: &Path) -> Result<()> {
     }
     s.push_str("</table>\n");
     std::fs::create_dir_all(dir.join("plots"))?;
+    let mut ids = Vec::new();
     for c in [&tau, &sigma] {
         if c.extent().is_none() {
             continue;
         }
+        ids.push(c.id.clone());
         let svg = c.svg((760, 440))?;
         crate::output::write_atomic(
             &dir.join("plots").join(format!("{}.svg", c.id)),
@@ -93,5 +96,6 @@ pub fn write(dir: &Path) -> Result<()> {
         );
     }
     s.push_str("</body></html>\n");
-    crate::output::write_atomic(&dir.join("report.html"), s.as_bytes())
+    crate::output::write_atomic(&dir.join("report.html"), s.as_bytes())?;
+    Ok(ids)
 }

@@ -71,7 +71,13 @@ pub fn write(dir: &Path) -> Result<Vec<String>> {
     for row in &rows {
         s.push_str("<tr>");
         for v in row {
-            let _ = write!(s, "<td>{}</td>", esc(v));
+            // sweep.csv's numbers are written to round-trip; the page shows four significant
+            // digits
+            let shown = match v.parse::<f64>() {
+                Ok(x) if v.contains('e') => Sig4(x).to_string(),
+                _ => v.clone(),
+            };
+            let _ = write!(s, "<td>{}</td>", esc(&shown));
         }
         s.push_str("</tr>");
     }
@@ -98,4 +104,32 @@ pub fn write(dir: &Path) -> Result<Vec<String>> {
     s.push_str("</body></html>\n");
     crate::output::write_atomic(&dir.join("report.html"), s.as_bytes())?;
     Ok(ids)
+}
+
+/// A number shown with four significant digits.
+struct Sig4(f64);
+
+impl std::fmt::Display for Sig4 {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() {
+            return write!(f, "{x}");
+        }
+        let digits = (3 - x.abs().log10().floor() as i32).clamp(0, 12) as usize;
+        write!(f, "{x:.digits$}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Sig4;
+
+    #[test]
+    fn numbers_show_four_significant_digits() {
+        let shown: Vec<String> = [0.8037133, 58.81416, 0.00123456, 4321.9, 0.0]
+            .iter()
+            .map(|x| Sig4(*x).to_string())
+            .collect();
+        assert_eq!(shown, ["0.8037", "58.81", "0.001235", "4322", "0"]);
+    }
 }

@@ -220,8 +220,9 @@ fn feature(name: &str, m: Option<f64>, s: Option<f64>) -> Feature {
     }
 }
 
-/// Value of channel c at strain g (linear interpolation), if inside the data.
-fn at(m: &Measured, g: f64, c: usize) -> Option<f64> {
+/// Value of channel c (0 tau, 1 sigma'_v, 2 r_u) at strain g (linear interpolation), if
+/// inside the data.
+pub fn at(m: &Measured, g: f64, c: usize) -> Option<f64> {
     let s = &m.samples;
     for w in s.windows(2) {
         if w[0].gamma_pct <= g && g <= w[1].gamma_pct && w[1].gamma_pct > w[0].gamma_pct {

@@ -44,17 +44,6 @@ pub enum Executor {
     Slurm(SlurmOptions),
 }
 
-impl Executor {
-    /// How many runs a round can use at once: the local threads, or the cluster's
-    /// `max_running` (the array's `%N`), or unbounded.
-    pub fn slots(&self) -> Option<usize> {
-        match self {
-            Executor::Local => Some(rayon::current_num_threads()),
-            Executor::Slurm(o) => o.max_running,
-        }
-    }
-}
-
 /// What a site needs in its `sbatch` lines, and how the driver waits.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SlurmOptions {

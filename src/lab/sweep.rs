@@ -5,6 +5,7 @@
 //!
 //! A run's folder holds `sweep.key`, what the run is; a sweep run again into the same
 //! directory reuses every run whose key matches and that finished.
+use super::compare::at;
 use super::executor::Executor;
 use super::task::{Plan, SweepRun};
 use crate::effects::Catalogue;
@@ -279,26 +280,21 @@ pub struct RunNumbers {
 
 /// Read a finished run's numbers.
 pub fn numbers(dir: &Path, s: &RunSummary) -> Result<RunNumbers> {
-    let samples = super::synth::read_run(dir)?;
-    let at = |g: f64| {
-        samples
-            .windows(2)
-            .find(|w| w[0].gamma_pct.abs() < g && w[1].gamma_pct.abs() >= g)
-            .map(|w| {
-                let f = (g - w[0].gamma_pct.abs()) / (w[1].gamma_pct.abs() - w[0].gamma_pct.abs());
-                let tau = w[0].tau_kpa + f * (w[1].tau_kpa - w[0].tau_kpa);
-                let sv = w[0].sigma_v_kpa + f * (w[1].sigma_v_kpa - w[0].sigma_v_kpa);
-                tau / sv
-            })
+    // the run's channels read as compare reads measurements: the same interpolation and
+    // the same r_u
+    let m = super::measured::Measured {
+        samples: super::synth::read_run(dir)?,
+        meta: super::measured::Metadata {
+            sigma_v0_kpa: Some(s.sigma_v0_kpa),
+            ..Default::default()
+        },
     };
-    let ru_max = samples
-        .iter()
-        .map(|x| x.ru.unwrap_or(1.0 - x.sigma_v_kpa / s.sigma_v0_kpa))
-        .fold(0.0, f64::max);
+    let ratio = |g: f64| Some(at(&m, g, 0)? / at(&m, g, 1)?);
+    let ru_max = m.samples.iter().map(|x| m.ru(x)).fold(0.0, f64::max);
     Ok(RunNumbers {
         void_ratio: s.void_ratio_consolidated,
         tau_peak_kpa: s.tau_peak_kpa,
-        stress_ratio: [at(5.0), at(10.0)],
+        stress_ratio: [ratio(5.0), ratio(10.0)],
         ru_max,
         cycles_to_liquefaction: s.cycles_to_liquefaction,
         steps: s.steps,
@@ -374,4 +370,35 @@ pub fn write_csv(
     let path = dir.join("sweep.csv");
     crate::output::write_atomic(&path, &w.into_inner().context("cannot write sweep.csv")?)?;
     Ok(path)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_runs_numbers_are_read_at_the_strains_they_name() {
+        let t = tempfile::tempdir().unwrap();
+        let mut csv = String::from("gamma_pct,tau_kpa,sigma_v_kpa\n");
+        for k in 0..=24 {
+            let g = 0.5 * k as f64;
+            csv += &format!("{g},{},{}\n", 10.0 * g, 100.0 - g);
+        }
+        std::fs::write(t.path().join("shear.csv"), csv).unwrap();
+        let s = RunSummary {
+            void_ratio_consolidated: 0.7,
+            sigma_v0_kpa: 100.0,
+            tau_peak_kpa: 120.0,
+            cycles_to_liquefaction: None,
+            steps: 10,
+            wall_s: 1.0,
+        };
+        let n = numbers(t.path(), &s).unwrap();
+        let r5 = n.stress_ratio[0].unwrap();
+        let r10 = n.stress_ratio[1].unwrap();
+        assert!((r5 - 50.0 / 95.0).abs() < 1e-12, "{r5}");
+        assert!((r10 - 100.0 / 90.0).abs() < 1e-12, "{r10}");
+        // r_u = 1 - sigma'_v / sigma'_v0, largest at the end
+        assert!((n.ru_max - 0.12).abs() < 1e-12, "{}", n.ru_max);
+    }
 }

@@ -132,9 +132,13 @@ pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
         Pose::IDENTITY,
         0,
     ));
+    // the peers' inputs give restitution 0.9 in LIGGGHTS' Tsuji convention; the same ratios
+    // here, so that the three codes integrate the same dashpots
+    let beta = contact::Dashpot::ratio_for_restitution_hertz(0.9)?;
     let spec = ContactSpec {
         friction: 0.096,
-        restitution: Some(0.9),
+        normal_damping_ratio: Some(beta),
+        shear_damping_ratio: Some(beta),
         ..ContactSpec::default()
     };
     let interactions = spec.interactions(

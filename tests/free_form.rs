@@ -336,3 +336,64 @@ fn sphere_dropped_on_a_floor_rests_at_the_hertz_overlap() {
     // it rolls without slipping: no tangential force is needed
     assert!(f(last, "ft_n") < 1e-9 * weight, "{last:?}");
 }
+
+/// `contact.restitution` means what it says with the default no-tension clamp: a sphere that
+/// meets a floor at 0.2 m/s (no gravity) leaves at e times that, for a linear and a Hertz
+/// spring. With the clamp left out of the inversion, 0.4 rebounded at 0.472.
+#[test]
+fn sphere_wall_rebound_meets_the_restitution_under_the_clamp() {
+    let t = tmp();
+    for (normal, extra) in [("linear", "k_n_n_m = 2e6\n"), ("hertz", "")] {
+        for e in [0.2, 0.4, 0.6] {
+            let file = t.path().join(format!("rebound-{normal}-{e}.toml"));
+            std::fs::write(
+                &file,
+                format!(
+                    r#"kind = "free"
+title = "rebound"
+[simulation]
+dt_s = 1e-8
+end_time_s = 4e-4
+output_interval_s = 4e-4
+[contact]
+normal = "{normal}"
+{extra}friction = 0.0
+restitution = {e}
+[[materials]]
+name = "steel"
+shear_modulus_pa = 78.1e9
+poisson_ratio = 0.28
+density_kg_m3 = 7830
+[[spheres]]
+position_m = [0.0, 0.0, 0.004775]
+radius_m = 0.0047625
+material = "steel"
+velocity_m_s = [0.0, 0.0, -0.2]
+[[walls]]
+name = "floor"
+point_m = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+material = "steel"
+"#
+                ),
+            )
+            .unwrap();
+            let out = t.path().join(format!("out-{normal}-{e}"));
+            sheardem_ok(&[
+                "run",
+                file.to_str().unwrap(),
+                "--out",
+                out.to_str().unwrap(),
+                "--quiet",
+            ]);
+            let parts = read_csv(&out.join("particles.csv"));
+            let vz = f(parts.last().unwrap(), "vz_m_s");
+            let measured = vz / 0.2;
+            println!("{normal}: restitution {e}, rebound {measured:.5} (tolerance 0.2 %)");
+            assert!(
+                (measured / e - 1.0).abs() < 2e-3,
+                "{normal}: asked {e}, rebounds at {measured}"
+            );
+        }
+    }
+}

@@ -16,6 +16,21 @@ pub enum ParamError {
         /// What was expected, in words.
         expected: &'static str,
     },
+    /// `field` of `law` asks for `value`, which the law cannot give; `limit` is the nearest
+    /// value it can.
+    #[error("{law}: {field} = {value} cannot be reached ({reason}; the nearest reachable is {limit:.4})")]
+    Unreachable {
+        /// The law or material the parameter belongs to.
+        law: &'static str,
+        /// The parameter's name.
+        field: &'static str,
+        /// The value asked for.
+        value: f64,
+        /// The nearest value the law can give.
+        limit: f64,
+        /// Why, in words.
+        reason: &'static str,
+    },
 }
 
 pub(crate) fn check(

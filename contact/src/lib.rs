@@ -33,7 +33,7 @@ mod rolling;
 pub mod stability;
 mod tangential;
 
-pub use damping::Dashpot;
+pub use damping::{Dashpot, Spring};
 pub use error::ParamError;
 pub use kinematics::{Kinematics, Vec3};
 pub use material::Material;

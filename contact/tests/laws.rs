@@ -139,7 +139,7 @@ fn linear_dashpot_restitution_is_exact() {
 }
 
 #[test]
-fn hertz_restitution_damping_is_close_to_target() {
+fn liggghts_hertz_convention_is_close_to_target() {
     let s = steel();
     let r: f64 = 4.7625e-3;
     let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) / 2.0;
@@ -151,6 +151,65 @@ fn hertz_restitution_damping_is_close_to_target() {
         // Tsuji's form gives a restitution that does not depend on the speed
         assert!((vout / v - 0.9).abs() < 0.01, "v = {v}: e = {}", vout / v);
     }
+}
+
+/// A sphere-wall impact rebounds at the restitution asked for, for both springs, with the
+/// no-tension clamp and without it, at any speed. Measured by a velocity-Verlet impact in
+/// SI units, independent of the dimensionless solver the ratio comes from. Before the clamp
+/// was inverted, 0.2, 0.4 and 0.6 rebounded at 0.325, 0.472 and 0.632 with the clamp on.
+#[test]
+fn restitution_is_met_with_and_without_the_clamp() {
+    let (s, w) = (steel(), aluminium());
+    let r: f64 = 4.7625e-3;
+    let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let k = 2e6;
+    for (spring, no_tension) in [
+        (Spring::Linear, true),
+        (Spring::Linear, false),
+        (Spring::Hertz, true),
+        (Spring::Hertz, false),
+    ] {
+        for e in [0.2, 0.4, 0.6, 0.9] {
+            let beta = Dashpot::ratio_for_restitution(e, spring, no_tension).unwrap();
+            let mut model = hertz_mindlin(&s, &w, 0.0, Dashpot::new(beta, 0.0).unwrap());
+            model.no_tension = no_tension;
+            if spring == Spring::Linear {
+                model.normal = NormalModel::Linear(LinearSpring::new(k).unwrap());
+            }
+            for v in [0.05, 1.5] {
+                let duration = match spring {
+                    Spring::Linear => std::f64::consts::PI * (m / k).sqrt(),
+                    Spring::Hertz => {
+                        HertzImpact::new(m, r, Material::effective_youngs(&s, &w), v).duration
+                    }
+                };
+                let (_, _, _, vout) = impact(&model, m, r, v, duration / 20000.0);
+                let measured = vout / v;
+                assert!(
+                    rel(measured, e) < 2e-3,
+                    "{spring:?}, no_tension {no_tension}, v {v}: asked {e}, rebounds at {measured}"
+                );
+            }
+        }
+    }
+}
+
+/// Linear spring, critical damping, the clamp on: delta = t exp(-t) in units of the natural
+/// frequency and the entry speed, the force delta + 2 delta' falls to zero at t = 2, where the
+/// speed is -exp(-2). No smaller restitution can be asked for with the clamp.
+#[test]
+fn clamped_critical_damping_rebounds_at_exp_minus_two() {
+    let floor = Dashpot::restitution(1.0, Spring::Linear, true);
+    assert!(rel(floor, (-2.0f64).exp()) < 1e-6, "{floor}");
+    let err = Dashpot::ratio_for_restitution(0.1, Spring::Linear, true).unwrap_err();
+    let text = err.to_string();
+    assert!(
+        text.contains("restitution = 0.1") && text.contains("0.1353"),
+        "{text}"
+    );
+    // without the clamp it is reached
+    let beta = Dashpot::ratio_for_restitution(0.1, Spring::Linear, false).unwrap();
+    assert!(rel(Dashpot::restitution_linear(beta), 0.1) < 1e-12);
 }
 
 #[test]

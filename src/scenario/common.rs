@@ -3,7 +3,7 @@ use crate::engine::Interactions;
 use anyhow::{bail, Context, Result};
 use contact::{
     ContactModel, Dashpot, Hertz, LinearShear, LinearSpring, Material, Mindlin, MuRMix,
-    NormalModel, RollingModel, RollingSpring, TangentialModel,
+    NormalModel, RollingModel, RollingSpring, Spring, TangentialModel,
 };
 use serde::Deserialize;
 
@@ -120,7 +120,14 @@ pub struct WallContact {
 }
 
 impl ContactSpec {
-    fn dashpot(&self, hertz: bool) -> Result<Dashpot> {
+    /// The dashpot of every contact. A restitution is met exactly for the normal law and the
+    /// clamp setting in force (`Dashpot::ratio_for_restitution`).
+    fn dashpot(&self) -> Result<Dashpot> {
+        let spring = if self.normal == "linear" {
+            Spring::Linear
+        } else {
+            Spring::Hertz
+        };
         match (
             self.restitution,
             self.normal_damping_ratio,
@@ -130,12 +137,8 @@ impl ContactSpec {
                 bail!("contact: give either `restitution` or the damping ratios, not both")
             }
             (Some(e), None, None) => {
-                let b = if hertz {
-                    Dashpot::ratio_for_restitution_hertz(e)
-                } else {
-                    Dashpot::ratio_for_restitution_linear(e)
-                }
-                .context("contact.restitution")?;
+                let b = Dashpot::ratio_for_restitution(e, spring, self.no_tension)
+                    .context("contact.restitution")?;
                 Ok(Dashpot::new(b, b)?)
             }
             (None, n, s) => Ok(Dashpot::new(n.unwrap_or(0.0), s.unwrap_or(0.0))
@@ -143,7 +146,14 @@ impl ContactSpec {
         }
     }
 
-    fn model(&self, a: &Material, b: &Material, mu: f64, wall: bool) -> Result<ContactModel> {
+    fn model(
+        &self,
+        a: &Material,
+        b: &Material,
+        mu: f64,
+        wall: bool,
+        damping: Dashpot,
+    ) -> Result<ContactModel> {
         if !(mu >= 0.0) || !mu.is_finite() {
             bail!("friction = {mu} is invalid (expected a coefficient >= 0)");
         }
@@ -204,7 +214,7 @@ impl ContactSpec {
         };
         Ok(ContactModel {
             normal,
-            damping: self.dashpot(hertz)?,
+            damping,
             tangential,
             rolling,
             no_tension: self.no_tension,
@@ -218,16 +228,26 @@ impl ContactSpec {
         walls: &[WallContact],
     ) -> Result<Interactions> {
         let n = materials.len();
+        let damping = self.dashpot()?;
         let mut particle = Vec::with_capacity(n * n);
         for a in materials {
             for b in materials {
-                particle.push(self.model(a, b, self.friction, false).context("contact")?);
+                particle.push(
+                    self.model(a, b, self.friction, false, damping)
+                        .context("contact")?,
+                );
             }
         }
         let mut wall = Vec::with_capacity(walls.len() * n);
         for w in walls {
             for a in materials {
-                wall.push(self.model(a, &materials[w.material as usize], w.friction, true)?);
+                wall.push(self.model(
+                    a,
+                    &materials[w.material as usize],
+                    w.friction,
+                    true,
+                    damping,
+                )?);
             }
         }
         let mu_r_mix = match self.mu_r_mix.as_str() {

@@ -49,7 +49,7 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
         ),
         (
             "ring-mass.toml",
-            good.replace("ring_mass_kg = 0.584", "ring_mass_kg = -1.0"),
+            good.replace("ring_mass_kg = 0.2653", "ring_mass_kg = -1.0"),
             "ring_mass_kg",
         ),
         (

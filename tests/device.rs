@@ -352,3 +352,78 @@ fn shear_box_is_built_from_the_same_parts() {
     // in shear, the x-walls follow half the cap speed
     assert_eq!(dev.shear_followers, vec![(dev.lateral[0], 0.5)]);
 }
+
+/// Seed section 3: after consolidation the top cap sits inside the topmost ring, which stays
+/// with it during shear in every model; A-3 and B-3 also hold the ring next to each cap
+/// (bottom: it moves with the bottom cap; top: the one below the cap's own ring stays); the
+/// A-2 rigid stack is every ring but the one stuck to the top cap.
+#[test]
+fn rings_held_by_the_caps_follow_the_seed_models() {
+    let names = |dev: &Device, body: usize| -> Vec<String> {
+        let mut n: Vec<String> = dev.bodies.bodies[body]
+            .walls
+            .iter()
+            .map(|w| dev.walls.get(*w).name.clone())
+            .collect();
+        n.sort();
+        n
+    };
+    // (coupling, end_rings_fixed, bottom cap's rings, top cap's rings, lateral bodies)
+    let cases = [
+        (RingCoupling::Free, 0, vec![], vec!["ring05"], 5),
+        (
+            RingCoupling::Free,
+            1,
+            vec!["ring00"],
+            vec!["ring04", "ring05"],
+            3,
+        ),
+        (RingCoupling::RigidStack, 0, vec![], vec!["ring05"], 1),
+        (
+            RingCoupling::RigidStack,
+            1,
+            vec!["ring00"],
+            vec!["ring04", "ring05"],
+            1,
+        ),
+    ];
+    for (coupling, fixed, bottom, top, lateral) in cases {
+        let mut s = spec(6);
+        s.coupling = coupling;
+        s.end_rings_fixed = fixed;
+        let mut dev = s.build(PartMaterials { cap: 1, ring: 1 });
+        // the top cap's face 2 mm down inside the topmost ring, as after consolidation
+        let face = dev.height_m - 0.002;
+        let walls = dev.walls.clone();
+        dev.carry_rings_with_top_cap(&walls, face);
+        let case = format!("{coupling:?}, end_rings_fixed {fixed}");
+        let with = |v: Vec<&str>, cap: &str| {
+            let mut v: Vec<String> = v.into_iter().map(String::from).collect();
+            v.push(cap.to_string());
+            v.sort();
+            v
+        };
+        assert_eq!(
+            names(&dev, dev.bottom_cap),
+            with(bottom, "bottom_cap"),
+            "{case}"
+        );
+        assert_eq!(names(&dev, dev.top_cap), with(top, "top_cap"), "{case}");
+        assert_eq!(dev.lateral.len(), lateral, "{case}");
+        let free_rings: usize = dev
+            .lateral
+            .iter()
+            .map(|b| dev.bodies.bodies[*b].walls.len())
+            .sum();
+        assert_eq!(free_rings, 5 - 2 * fixed, "{case}");
+        if coupling == RingCoupling::RigidStack {
+            // the stack weighs its own rings only
+            let m = dev.bodies.bodies[dev.lateral[0]].mass_kg;
+            let expected = free_rings as f64 * s.ring_mass_kg;
+            assert!(
+                (m / expected - 1.0).abs() < 1e-12,
+                "{case}: {m} vs {expected}"
+            );
+        }
+    }
+}

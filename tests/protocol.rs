@@ -212,7 +212,7 @@ fn cyclic_loose_gravel_liquefies() {
         ru_max(r)
     );
     let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
-    // the seed: 4 to 7 cycles; the quick twin at e = 0.7410 takes 4 (seed 1)
+    // the seed: 4 to 7 cycles; the quick twin at e = 0.7410 takes 7 (seed 1)
     assert!((3..=8).contains(&n), "liquefied in {n} cycles");
     let last = r.shear.last().unwrap();
     assert!(f(last, "gamma_pct").abs() >= 3.75 - 1e-9);
@@ -241,6 +241,9 @@ fn a_cyclic_test_goes_on_past_liquefaction_when_asked() {
     // the liquefying twin's consolidated specimen sheared again with
     // shear.stop_at_liquefaction = false: the same test up to liquefaction, then on
     let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
+    let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
+    // two cycles past the stopping run's liquefaction
+    let max_cycles = format!("shear.max_cycles={}", n + 2);
     let t = tmp();
     let dir = t.path().join("on");
     std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
@@ -259,11 +262,10 @@ fn a_cyclic_test_goes_on_past_liquefaction_when_asked() {
         "--set",
         "shear.stop_at_liquefaction=false",
         "--set",
-        "shear.max_cycles=6",
+        &max_cycles,
     ]);
     let s: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
-    let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
     assert_eq!(s["cycles_to_liquefaction"].as_u64(), Some(n));
     let why = s["stopped_because"].as_str().unwrap();
     assert!(why == "cycle_limit" || why == "target_strain", "{why}");

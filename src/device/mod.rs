@@ -41,6 +41,9 @@ pub struct Device {
     /// Bodies that move in x at a fixed fraction of the bottom cap's shear velocity (the
     /// shear box's end walls); empty for the stacked rings, which move by themselves.
     pub shear_followers: Vec<(BodyId, f64)>,
+    /// Rings below the one the top cap sits in that stay with the top cap from the start of
+    /// shear (`device.stacked_ring.end_rings_fixed`; 0 for the shear box).
+    pub rings_fixed_below_top_cap: usize,
 }
 
 impl Device {
@@ -54,6 +57,44 @@ impl Device {
     /// Whether wall `w` is one of the two caps (and not, say, a ring fixed to a cap).
     pub fn is_cap(&self, w: WallId) -> bool {
         self.caps().contains(&w)
+    }
+
+    /// At the start of shear, the lateral walls that the top cap sits in (those whose top is
+    /// above the cap's face, at `top_face`), and the `rings_fixed_below_top_cap` walls next
+    /// below them, leave their bodies and stay with the top cap (seed section 3: the top cap
+    /// sits inside the topmost ring, which stays with it in every model; A-3 and B-3 also hold
+    /// the ring next to it). A wall takes its share of its body's mass (by thickness) with it;
+    /// a body left without walls is no longer lateral. Returns how many walls were carried.
+    pub fn carry_rings_with_top_cap(&mut self, walls: &WallSet, top_face: f64) -> usize {
+        let half = |w: WallId| walls.get(w).shape.compute_local_aabb().half_extents().z;
+        // lateral walls, top first
+        let mut lateral: Vec<(WallId, BodyId)> = self
+            .lateral
+            .iter()
+            .flat_map(|&b| self.bodies.bodies[b].walls.iter().map(move |&w| (w, b)))
+            .collect();
+        lateral.sort_by(|a, b| {
+            walls
+                .get(b.0)
+                .origin()
+                .z
+                .total_cmp(&walls.get(a.0).origin().z)
+        });
+        let above = lateral
+            .iter()
+            .take_while(|(w, _)| walls.get(*w).origin().z + half(*w) > top_face + 1e-9)
+            .count();
+        let carried = (above + self.rings_fixed_below_top_cap).min(lateral.len());
+        for &(w, b) in &lateral[..carried] {
+            let body = &self.bodies.bodies[b];
+            let thickness: f64 = body.walls.iter().map(|x| half(*x)).sum();
+            let share = half(w) / thickness;
+            self.bodies.bodies[b].mass_kg *= 1.0 - share;
+            self.bodies.reassign(w, self.top_cap);
+        }
+        let bodies = &self.bodies.bodies;
+        self.lateral.retain(|b| !bodies[*b].walls.is_empty());
+        carried
     }
 
     /// Which walls are caps (true) or lateral parts (false), in wall order.

@@ -104,6 +104,7 @@ impl ShearBoxSpec {
             half_width_m: half,
             height_m: h,
             shear_followers: vec![(frame, 0.5)],
+            rings_fixed_below_top_cap: 0,
         }
     }
 }

@@ -49,7 +49,9 @@ pub struct StackedRingSpec {
     /// How free rings move: `free` or `rigid_stack`.
     #[serde(default = "default_coupling")]
     pub coupling: RingCoupling,
-    /// Thin rings next to each cap that move with that cap (A-3: 1). End rings always do.
+    /// Thin rings that move with each cap (A-3: 1): at the bottom the ones next to the cap,
+    /// at the top the ones below the ring the cap sits in (which always stays with it). End
+    /// rings always move with their cap.
     #[serde(default)]
     pub end_rings_fixed: usize,
     /// Cap thickness (m).
@@ -210,11 +212,16 @@ impl StackedRingSpec {
         let mut top_walls = vec![top];
         let mut free: Vec<(WallId, f64)> = Vec::new();
         let n = spans.len();
-        let lo_fixed = usize::from(te > 0.0) + self.end_rings_fixed;
+        // at the bottom the end ring and `end_rings_fixed` rings move with the cap from the
+        // start; at the top the end ring does, and the ring the cap comes to sit in and the
+        // `end_rings_fixed` below it join the cap when shear starts
+        // (`Device::carry_rings_with_top_cap`), since which ring that is depends on the
+        // consolidation
+        let end = usize::from(te > 0.0);
         for (k, &(_, t, _)) in spans.iter().enumerate() {
-            if k < lo_fixed {
+            if k < end + self.end_rings_fixed {
                 bottom_walls.push(rings[k]);
-            } else if k >= n - lo_fixed {
+            } else if k >= n - end {
                 top_walls.push(rings[k]);
             } else {
                 free.push((rings[k], self.ring_mass_kg * t / self.ring_thickness_m));
@@ -251,6 +258,7 @@ impl StackedRingSpec {
             half_width_m: ri,
             height_m: h,
             shear_followers: Vec::new(),
+            rings_fixed_below_top_cap: self.end_rings_fixed,
         }
     }
 }

@@ -171,12 +171,12 @@ pub fn builtin() -> Catalogue {
         EffectInfo {
             name: "friction_schedule",
             params: switch(),
-            physics: "The seed's gravel friction during shear: 0.5 falling to 0.365 by 0.5 % strain, 0.325 from about 1 to 2.5 %, back to 0.365 after 3 % (cyclic: 0.5 to 0.365 in the first cycle). Caps follow the particles.",
+            physics: "The seed's gravel friction during shear: 0.5 falling to 0.365 by 0.5 % strain, 0.325 from about 1 to 2.5 %, back to 0.365 after 3 % (cyclic: 0.5 falling to 0.365 through the first cycle, by its stress path, then constant). Caps follow the particles.",
             signature: "Higher tau at small strain, a dip at medium strain, recovery at large strain.",
             shear_only: true,
             keys: Vec::new(),
         },
-        |_| Ok(Box::new(FrictionSchedule { path: 0.0, last_gamma: 0.0 })),
+        |_| Ok(Box::new(FrictionSchedule)),
     );
     c.register(
         EffectInfo {
@@ -456,10 +456,7 @@ impl Effect for DeviceFriction {
 }
 
 /// The seed's gravel friction schedule as a function of the strain path.
-struct FrictionSchedule {
-    path: f64,
-    last_gamma: f64,
-}
+struct FrictionSchedule;
 
 /// Friction of the seed's schedule at shear strain `g` (%), monotonic.
 pub fn scheduled_friction(g: f64) -> f64 {
@@ -475,30 +472,28 @@ pub fn scheduled_friction(g: f64) -> f64 {
     }
 }
 
+/// Friction of the seed's cyclic schedule (section 5.2): "this value starts from 0.5 at the
+/// initiation of shear and gradually decreases to 0.365 ... This gradual decrease ... occurs
+/// during the first cycle of loading", then stays. `progress` is the fraction of the cycle done.
+pub fn cyclic_friction(cycle: u32, progress: f64) -> f64 {
+    if cycle == 0 {
+        0.5 - 0.135 * progress.clamp(0.0, 1.0)
+    } else {
+        0.365
+    }
+}
+
 impl Effect for FrictionSchedule {
     fn name(&self) -> &str {
         "friction_schedule"
-    }
-    fn state(&self) -> Vec<f64> {
-        vec![self.path, self.last_gamma]
-    }
-    fn restore(&mut self, state: &[f64]) {
-        if let [path, last] = state {
-            self.path = *path;
-            self.last_gamma = *last;
-        }
     }
     fn each_step(&mut self, ctx: &mut RunCtx) {
         if ctx.stage != Stage::Shear {
             return;
         }
-        self.path += (ctx.gamma_pct - self.last_gamma).abs();
-        self.last_gamma = ctx.gamma_pct;
-        let cyclic = ctx.cycle > 0 || self.path > ctx.gamma_pct.abs() + 1e-9;
-        let mu = if cyclic {
-            (0.5 - 0.135 * self.path / 0.5).max(0.365)
-        } else {
-            scheduled_friction(ctx.gamma_pct.abs())
+        let mu = match ctx.cycle_progress {
+            Some(p) => cyclic_friction(ctx.cycle, p),
+            None => scheduled_friction(ctx.gamma_pct.abs()),
         };
         let inter = &mut ctx.world.interactions;
         for m in inter.particle.iter_mut() {
@@ -523,6 +518,11 @@ mod tests {
         assert!((scheduled_friction(0.5) - 0.365).abs() < 1e-12);
         assert!((scheduled_friction(2.0) - 0.325).abs() < 1e-12);
         assert!((scheduled_friction(5.0) - 0.365).abs() < 1e-12);
+        // cyclic: the fall spans the first cycle, whatever its strain, then it stays
+        assert_eq!(cyclic_friction(0, 0.0), 0.5);
+        assert!((cyclic_friction(0, 0.5) - 0.4325).abs() < 1e-12);
+        assert!((cyclic_friction(0, 1.0) - 0.365).abs() < 1e-12);
+        assert!((cyclic_friction(3, 0.2) - 0.365).abs() < 1e-12);
     }
 
     #[test]

@@ -57,6 +57,10 @@ pub struct RunCtx<'a> {
     pub gamma_pct: f64,
     /// Current cycle (cyclic shear), 0 otherwise.
     pub cycle: u32,
+    /// Cyclic shear: the fraction of the present cycle done, by its stress path (the first
+    /// cycle runs 0 -> +CSR -> -CSR, the others -CSR -> +CSR -> -CSR), never falling inside a
+    /// cycle. `None` outside cyclic shear.
+    pub cycle_progress: Option<f64>,
 }
 
 /// A physical effect.

@@ -181,7 +181,9 @@ impl Stages {
     }
 
     /// A fresh world at the start of preparation: small grains, top cap at the start height,
-    /// the grains frictionless (the caps and rings keep their friction).
+    /// every contact frictionless, grain to grain and grain to part (seed 3.2 and 4.2: "the
+    /// friction value between all the elements are set as zero during the radius expansion"),
+    /// unless `preparation.expansion_part_friction` keeps the parts' friction.
     pub fn initial(&self, fraction: f64) -> Result<(World, Device)> {
         let mut device = self.built.device.clone();
         // rings and box walls are held in line until shear starts
@@ -207,7 +209,11 @@ impl Stages {
         let world = World {
             particles: p,
             walls,
-            interactions: self.interactions(0.0, false, true)?,
+            interactions: self.interactions(
+                0.0,
+                false,
+                self.sc.preparation.expansion_part_friction,
+            )?,
             gravity: Vec3::zeros(),
             dt: self.sc.simulation.dt_s,
             time: 0.0,
@@ -297,8 +303,9 @@ pub(crate) fn expand(
     Ok(stats)
 }
 
-/// Give the grains the preparation friction and mu_r, switch gravity on and let the bed
-/// settle for `settle_steps`.
+/// Give the grains the preparation friction and their mu_r (each its own, or
+/// `preparation.mu_r` where it is given), switch gravity on and let the bed settle for
+/// `settle_steps`.
 pub(crate) fn settle(
     st: &Stages,
     mu_prep: f64,
@@ -309,9 +316,14 @@ pub(crate) fn settle(
 ) -> Result<()> {
     let sc = &st.sc;
     let pr = &sc.preparation;
-    world.interactions = st.interactions(mu_prep, pr.mu_r > 0.0, true)?;
-    for m in world.particles.mu_r.iter_mut() {
-        *m = pr.mu_r;
+    // each grain's own mu_r from here on (the seed), or the preparation's uniform one
+    let rolling = match pr.mu_r {
+        Some(m) => m > 0.0,
+        None => st.grains.iter().any(|g| g.mu_r > 0.0),
+    };
+    world.interactions = st.interactions(mu_prep, rolling, true)?;
+    for (m, g) in world.particles.mu_r.iter_mut().zip(&st.grains) {
+        *m = pr.mu_r.unwrap_or(g.mu_r);
     }
     // with density scaling the inertia grows but the weight must not
     world.gravity = vec3(sc.simulation.gravity_m_s2, "simulation.gravity_m_s2")?
@@ -330,4 +342,75 @@ pub(crate) fn settle(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::{self, Scenario};
+
+    /// The quick gravel twin at 100 kPa, Dr 49 %, with its `preparation.mu_r` line replaced.
+    fn gravel(prep_mu_r: &str) -> Stages {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios/quick/gravel/mono-100kPa-Dr49.toml");
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(
+            text.contains("\nmu_r = 0.0\n"),
+            "the twin gives preparation.mu_r"
+        );
+        let text = text.replace("\nmu_r = 0.0\n", &format!("\n{prep_mu_r}\n"));
+        let sc = match scenario::parse(&text, &path, &["preparation.settle_steps=1".into()]) {
+            Ok(Scenario::Shear(sc)) => *sc,
+            _ => panic!("the quick gravel twin is a shear scenario"),
+        };
+        stages(sc, path.parent().unwrap(), 3).unwrap()
+    }
+
+    /// Seed section 4.2: the grains' mu_r distribution is given after the radius expansion,
+    /// before gravity and consolidation; `preparation.mu_r` replaces it by one value until
+    /// the final hold.
+    #[test]
+    fn grains_carry_their_own_mu_r_from_settling_unless_the_preparation_names_one() {
+        for (line, uniform) in [("", None), ("mu_r = 0.05", Some(0.05))] {
+            let st = gravel(line);
+            let own: Vec<f64> = st.grains.iter().map(|g| g.mu_r).collect();
+            assert!(
+                own.iter().any(|m| *m > 0.01),
+                "the twin's grains have a mu_r"
+            );
+            let (mut world, mut device) = st
+                .initial(st.sc.preparation.initial_radius_fraction)
+                .unwrap();
+            assert!(
+                world.particles.mu_r.iter().all(|m| *m == 0.0),
+                "none while expanding"
+            );
+            // nothing has friction while the radii grow, the parts included
+            let friction = |w: &World| {
+                let parts = w.interactions.wall.iter();
+                parts.map(|m| m.tangential_friction()).fold(0.0, f64::max)
+            };
+            assert_eq!(friction(&world), 0.0);
+            assert_eq!(world.interactions.pair(0, 0).tangential_friction(), 0.0);
+            let mut engine = Engine::new(st.built.broadphase, skin(&st.sc, &st.grains));
+            let mut progress = Progress::silent();
+            settle(
+                &st,
+                0.1,
+                &mut world,
+                &mut device,
+                &mut engine,
+                &mut progress,
+            )
+            .unwrap();
+            let expected: Vec<f64> = match uniform {
+                None => own,
+                Some(m) => vec![m; own.len()],
+            };
+            assert_eq!(world.particles.mu_r, expected, "preparation line {line:?}");
+            // the parts have theirs from settling on
+            let parts = st.sc.device.cap_friction.max(st.sc.device.ring_friction);
+            assert!(parts > 0.0 && friction(&world) == parts);
+        }
+    }
 }

@@ -50,6 +50,9 @@ pub(crate) struct ShearLoop {
     pub(super) t_start: f64,
     pub(super) cycle: u32,
     pub(super) phase: f64,
+    /// The fraction of the present cycle done (cyclic shear), by the stress path.
+    #[serde(default)]
+    pub(super) cycle_progress: f64,
     pub(super) next_out: f64,
     pub(super) path: f64,
     pub(super) last_gamma: f64,
@@ -86,6 +89,20 @@ struct ShearSetup {
     d_mean: f64,
     rho: f64,
     max_steps: u64,
+}
+
+/// The fraction of a stress-controlled cycle done at stress ratio `r` (tau / sigma'_v0 over
+/// CSR) heading up (`phase` > 0) or down: the first cycle is the path 0 -> +1 -> -1 (3 units
+/// long), the others -1 -> +1 -> -1 (4 units).
+fn cycle_fraction(first: bool, phase: f64, r: f64) -> f64 {
+    let r = r.clamp(-1.0, 1.0);
+    let (start, length) = if first { (0.0, 3.0) } else { (-1.0, 4.0) };
+    let travelled = if phase > 0.0 {
+        (r - start).max(0.0)
+    } else {
+        (1.0 - start) + (1.0 - r)
+    };
+    (travelled / length).min(1.0)
 }
 
 /// The bottom cap's stress servo towards +-CSR sigma'_v0 (cyclic shear).
@@ -125,26 +142,11 @@ fn begin_shear(
     // the working friction and mu_r are in place since the end of consolidation; no local
     // damping in shear
     world.local_damping = 0.0;
-    // rings level with or above the top cap's face move with it
-    let (_, top_face) = boundary::cap_faces(world, device);
-    let lateral = device.lateral.clone();
-    let mut free = Vec::new();
-    for b in lateral {
-        let walls = device.bodies.bodies[b].walls.clone();
-        let carried = walls.iter().all(|w| {
-            let wall = world.walls.get(*w);
-            let half = wall.shape.compute_local_aabb().half_extents().z;
-            wall.origin().z + half > top_face + 1e-9 && sc.device.kind == "stacked_ring"
-        });
-        if carried {
-            for w in walls {
-                device.bodies.reassign(w, device.top_cap);
-            }
-        } else {
-            free.push(b);
-        }
+    // the rings the top cap sits in, and those fixed below them, stay with it
+    if sc.device.kind == "stacked_ring" {
+        let (_, top_face) = boundary::cap_faces(world, device);
+        device.carry_rings_with_top_cap(&world.walls, top_face);
     }
-    device.lateral = free;
     let (bottom, top) = (device.bottom_cap, device.top_cap);
     // the consolidation servo holds sigma'_v0 while the working friction settles in
     device.bodies.bodies[bottom].drive = [Drive::Fixed; 3];
@@ -161,6 +163,7 @@ fn begin_shear(
             stage: Stage::Shear,
             gamma_pct: 0.0,
             cycle: 0,
+            cycle_progress: None,
         };
         for e in effects_list.iter_mut() {
             e.begin_stage(&mut ctx);
@@ -168,7 +171,7 @@ fn begin_shear(
     }
     // settle at the working friction, servo on; then both caps are fixed vertically
     for _ in 0..sh.warm_steps {
-        step_with_effects(world, device, engine, effects_list, 0.0, 0)?;
+        step_with_effects(world, device, engine, effects_list, (0.0, 0, None))?;
     }
     device.bodies.bodies[top].drive = [Drive::Fixed; 3];
     let h0 = boundary::height(world, device);
@@ -222,6 +225,7 @@ fn begin_shear(
         t_start: world.time,
         cycle: 0,
         phase: 1.0,
+        cycle_progress: 0.0,
         next_out: 0.0,
         path: 0.0,
         last_gamma: 0.0,
@@ -413,8 +417,11 @@ pub(super) fn shear_stage(
             } else if ls.phase < 0.0 && ratio <= -setup.csr {
                 ls.phase = 1.0;
                 ls.cycle += 1;
+                ls.cycle_progress = 0.0;
                 set_cyclic_target(sh, device, ls.sigma_v0, setup.csr, 1.0);
             }
+            let done = cycle_fraction(ls.cycle == 0, ls.phase, ratio / setup.csr);
+            ls.cycle_progress = ls.cycle_progress.max(done);
             if g.abs() >= sh.liquefaction_strain_pct && ls.liquefied.is_none() {
                 ls.liquefied = Some(ls.cycle + 1);
             }
@@ -452,7 +459,9 @@ pub(super) fn shear_stage(
             stopped = why.to_string();
             break;
         }
-        step_with_effects(world, device, engine, &mut effects_list, g, ls.cycle)?;
+        let progress_in_cycle = setup.cyclic.then_some(ls.cycle_progress);
+        let at = (g, ls.cycle, progress_in_cycle);
+        step_with_effects(world, device, engine, &mut effects_list, at)?;
         ls.n += 1;
     }
     let Consolidated {
@@ -554,8 +563,7 @@ fn step_with_effects(
     device: &mut Device,
     engine: &mut Engine,
     effects_list: &mut [Box<dyn Effect>],
-    gamma_pct: f64,
-    cycle: u32,
+    (gamma_pct, cycle, cycle_progress): (f64, u32, Option<f64>),
 ) -> Result<()> {
     if !effects_list.is_empty() {
         let mut ctx = RunCtx {
@@ -565,6 +573,7 @@ fn step_with_effects(
             stage: Stage::Shear,
             gamma_pct,
             cycle,
+            cycle_progress,
         };
         for e in effects_list.iter_mut() {
             e.each_step(&mut ctx);
@@ -574,4 +583,18 @@ fn step_with_effects(
         .step(world, &mut device.bodies)
         .map_err(stopped("shear"))?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn cycle_fraction_follows_the_stress_path() {
+        let f = super::cycle_fraction;
+        assert_eq!(f(true, 1.0, 0.0), 0.0);
+        assert!((f(true, 1.0, 0.5) - 0.5 / 3.0).abs() < 1e-12);
+        assert!((f(true, -1.0, 1.0) - 1.0 / 3.0).abs() < 1e-12);
+        assert!((f(true, -1.0, -1.0) - 1.0).abs() < 1e-12);
+        assert!((f(false, 1.0, -1.0)).abs() < 1e-12);
+        assert!((f(false, -1.0, 0.0) - 0.75).abs() < 1e-12);
+    }
 }

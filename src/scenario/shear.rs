@@ -145,9 +145,11 @@ pub struct PreparationSpec {
     /// Friction during settling and consolidation (tuned by void-ratio targeting).
     #[serde(default = "prep_mu")]
     pub friction: f64,
-    /// mu_r during settling and consolidation.
+    /// A uniform mu_r for every grain while settling and consolidating, each grain's own from
+    /// the final hold of consolidation on. Unset (the seed, section 4.2): every grain carries
+    /// its own mu_r (`specimen.mu_r` or the shape distribution) from settling on.
     #[serde(default)]
-    pub mu_r: f64,
+    pub mu_r: Option<f64>,
     /// Steps of settling with gravity and the preparation friction.
     #[serde(default = "settle")]
     pub settle_steps: u64,
@@ -158,6 +160,10 @@ pub struct PreparationSpec {
     /// (m/s); otherwise it cycles at the present radii until the packing calms.
     #[serde(default = "expansion_speed")]
     pub expansion_max_speed_m_s: f64,
+    /// Whether the caps and rings (or box walls) keep their friction while the radii grow.
+    /// `false` (the seed, sections 3.2 and 4.2): every contact is frictionless then.
+    #[serde(default)]
+    pub expansion_part_friction: bool,
 }
 
 fn frac() -> f64 {
@@ -193,10 +199,11 @@ impl Default for PreparationSpec {
             expansion_stages: six(),
             cycles_per_stage: cycles(),
             friction: prep_mu(),
-            mu_r: 0.0,
+            mu_r: None,
             settle_steps: settle(),
             local_damping: damp(),
             expansion_max_speed_m_s: expansion_speed(),
+            expansion_part_friction: false,
         }
     }
 }
@@ -524,7 +531,7 @@ impl ShearScenario {
         if p.expansion_stages == 0 {
             bail!("preparation.expansion_stages must be at least 1");
         }
-        if !(p.friction >= 0.0) || !(p.mu_r >= 0.0) {
+        if !(p.friction >= 0.0) || !p.mu_r.is_none_or(|m| m >= 0.0 && m.is_finite()) {
             bail!("preparation.friction and preparation.mu_r must be >= 0");
         }
         if !(0.0..1.0).contains(&p.local_damping) {

@@ -38,6 +38,7 @@ pub mod scenario;
 pub mod shapes;
 pub mod specimen;
 pub mod table;
+pub mod validation;
 
 /// Three-vector of f64, the type of every position, velocity and force.
 pub type Vec3 = nalgebra::Vector3<f64>;

@@ -171,6 +171,13 @@ enum Command {
     ///
     /// Example: sheardem effects --json
     Effects(EffectsArgs),
+    /// Put sheardem's numbers beside the seed's: writes docs/validation.md from the runs
+    /// committed under validation/runs/ (every number the seed gives, sheardem's, the
+    /// difference and a verdict), or with --collect RUN --name NAME first adds a finished run
+    /// there, thinned to a few hundred rows, with where it came from.
+    ///
+    /// Example: sheardem validate --collect out/A-1 --name A-1-s1 --scenario steel/A-1
+    Validate(ValidateArgs),
     /// Time N steps from a given packing (CONTRACT.md "Benchmark").
     ///
     /// Example: sheardem bench ringpack --input benches/data/ringpack.xyzr --steps 2000
@@ -330,6 +337,37 @@ struct EffectsArgs {
     json: bool,
 }
 
+/// Arguments of `sheardem validate`.
+#[derive(Args)]
+struct ValidateArgs {
+    /// The committed runs, one folder each.
+    #[arg(long, default_value = "validation/runs")]
+    results: PathBuf,
+    /// The document written.
+    #[arg(long, default_value = "docs/validation.md")]
+    out: PathBuf,
+    /// Notes on the rows that are not reproduced, appended to the document.
+    #[arg(long, default_value = "validation/notes.md")]
+    notes: PathBuf,
+    /// A finished shear run to add to the results first (then --name and --scenario).
+    #[arg(long, value_name = "RUN")]
+    collect: Option<PathBuf>,
+    /// Its folder name under the results.
+    #[arg(long, requires = "collect")]
+    name: Option<String>,
+    /// Its scenario as a path under scenarios/ without .toml, e.g. steel/A-1 or
+    /// quick/steel/A-1.
+    #[arg(long, requires = "collect")]
+    scenario: Option<String>,
+    /// The machine it ran on, in words (default: this one's CPU and core count).
+    #[arg(long, requires = "collect")]
+    machine: Option<String>,
+    /// The command that made it (default: sheardem run scenarios/SCENARIO.toml with the
+    /// run's seed).
+    #[arg(long, requires = "collect")]
+    command: Option<String>,
+}
+
 /// Arguments of `sheardem bench`.
 #[derive(Args)]
 struct BenchArgs {
@@ -374,7 +412,9 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => a.lab.threads,
         Command::Sweep(a) => a.threads,
         Command::Task(a) => a.threads,
-        Command::Effects(_) | Command::Compare(_) | Command::Report(_) => Some(1),
+        Command::Effects(_) | Command::Compare(_) | Command::Report(_) | Command::Validate(_) => {
+            Some(1)
+        }
         Command::Synth(_) => None,
     };
     let result = match pool(threads) {
@@ -402,7 +442,7 @@ fn pool(n: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 mod commands;
-use commands::{lab, run, study, tools};
+use commands::{lab, run, study, tools, validate};
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
@@ -414,6 +454,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Calibrate(a) => lab::calibrate(a),
         Command::Report(a) => tools::report(a),
         Command::Effects(a) => tools::effects(a),
+        Command::Validate(a) => validate::validate(a),
         Command::Bench(a) => tools::bench(a),
         Command::Sweep(a) => study::sweep(a),
         Command::Task(a) => study::task(a),

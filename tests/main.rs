@@ -18,3 +18,4 @@ mod slurm;
 mod specimen;
 mod study_faults;
 mod sweep;
+mod validation;

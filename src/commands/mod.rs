@@ -3,3 +3,4 @@ pub(crate) mod lab;
 pub(crate) mod run;
 pub(crate) mod study;
 pub(crate) mod tools;
+pub(crate) mod validate;

@@ -1,7 +1,8 @@
 //! The page of a sweep: `DIR/report.html` with the table of `DIR/sweep.csv` and every run's
 //! shear stress and vertical stress against strain, overlaid.
+use super::page::CSS;
 use super::plot::{Chart, Kind, Series};
-use super::{esc, Table, CSS};
+use super::{esc, Table};
 use anyhow::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;

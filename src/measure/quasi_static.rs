@@ -61,3 +61,61 @@ pub fn inertial_number(strain_rate: f64, diameter: f64, density: f64, pressure: 
     }
     strain_rate.abs() * diameter * (density / pressure).sqrt()
 }
+
+/// What a shear stage measured of the seed's quasi-static criteria.
+#[derive(Debug, Clone, Copy)]
+pub struct Checks {
+    /// Mean unbalanced-force ratio over the judged output rows (NaN when none).
+    pub unbalanced_mean: f64,
+    /// Output rows judged (sigma'_v at least [`UNBALANCED_STRESS_FLOOR`] of sigma'_v0).
+    pub judged_rows: usize,
+    /// Output rows not judged because sigma'_v was below that floor.
+    pub unloaded_rows: usize,
+    /// Inertial number of the shear stage.
+    pub inertial_number: f64,
+    /// Largest top/bottom shear stress difference over |tau|.
+    pub top_bottom: f64,
+}
+
+impl Checks {
+    /// A warning for each criterion the stage did not meet.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut warnings = Vec::new();
+        let floor_pct = 100.0 * UNBALANCED_STRESS_FLOOR;
+        if self.judged_rows == 0 && self.unloaded_rows > 0 {
+            warnings.push(format!(
+                "unbalanced-force ratio not judged: sigma'_v was below {floor_pct:.0} % of sigma'_v0 \
+                 at every output row (the specimen liquefied)"
+            ));
+        } else if self.unbalanced_mean > UNBALANCED_LIMIT {
+            let over = if self.unloaded_rows > 0 {
+                format!(
+                    " (over the {} output rows with sigma'_v above {floor_pct:.0} % of sigma'_v0; \
+                     {} liquefied rows not judged)",
+                    self.judged_rows, self.unloaded_rows
+                )
+            } else {
+                String::new()
+            };
+            warnings.push(format!(
+                "mean unbalanced-force ratio {:.2e} exceeds the seed's {:.0e}{over}: \
+                 shear more slowly",
+                self.unbalanced_mean, UNBALANCED_LIMIT
+            ));
+        }
+        if self.inertial_number > INERTIAL_LIMIT {
+            warnings.push(format!(
+                "inertial number {:.2e} exceeds {:.0e}: not quasi-static",
+                self.inertial_number, INERTIAL_LIMIT
+            ));
+        }
+        if self.top_bottom > TOP_BOTTOM_LIMIT {
+            warnings.push(format!(
+                "top and bottom shear stresses differ by up to {:.1} % (seed's limit {:.1} %)",
+                100.0 * self.top_bottom,
+                100.0 * TOP_BOTTOM_LIMIT
+            ));
+        }
+        warnings
+    }
+}

@@ -10,6 +10,7 @@
 
 pub mod checkpoint;
 pub mod consolidate;
+mod cyclic;
 pub mod free;
 pub mod prepare;
 pub mod progress;

@@ -5,11 +5,12 @@
 //! as the stage goes, with checkpoints at a wall-clock interval.
 use super::consolidate::Consolidated;
 use super::consolidate::ConsolidatedSpecimen;
+use super::cyclic::{follow_cycle, set_cyclic_target};
 use super::prepare::Stages;
 use super::progress::Progress;
 use super::shear_files::{ShearFiles, SHEAR_COLUMNS};
 use super::stopped;
-use crate::device::{Device, Drive, Servo, ServoLaw};
+use crate::device::{Device, Drive};
 use crate::effects::{Effect, RunCtx, Stage};
 use crate::engine::{Engine, World};
 use crate::measure::boundary::{self, Channels, Reference};
@@ -82,45 +83,80 @@ pub(crate) struct ShearSaver<'a> {
 }
 
 /// Constants of the shear stage a step of it needs.
-struct ShearSetup {
-    cyclic: bool,
-    csr: f64,
+pub(super) struct ShearSetup {
+    pub(super) cyclic: bool,
+    pub(super) csr: f64,
     rate: f64,
     d_mean: f64,
     rho: f64,
     max_steps: u64,
 }
 
-/// The fraction of a stress-controlled cycle done at stress ratio `r` (tau / sigma'_v0 over
-/// CSR) heading up (`phase` > 0) or down: the first cycle is the path 0 -> +1 -> -1 (3 units
-/// long), the others -1 -> +1 -> -1 (4 units).
-fn cycle_fraction(first: bool, phase: f64, r: f64) -> f64 {
-    let r = r.clamp(-1.0, 1.0);
-    let (start, length) = if first { (0.0, 3.0) } else { (-1.0, 4.0) };
-    let travelled = if phase > 0.0 {
-        (r - start).max(0.0)
-    } else {
-        (1.0 - start) + (1.0 - r)
-    };
-    (travelled / length).min(1.0)
+impl ShearSetup {
+    fn new(st: &Stages, h0: f64, dt: f64) -> Self {
+        let sc = &st.sc;
+        let sh = &sc.shear;
+        let cyclic = sh.mode == "cyclic";
+        Self {
+            cyclic,
+            csr: sh.csr.unwrap_or(0.0),
+            rate: sh.velocity_m_s / h0,
+            d_mean: 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64,
+            rho: st.built.materials[st.built.particle_material as usize].density_kg_m3
+                * sc.simulation.density_scaling,
+            max_steps: (10.0 * sh.target_strain_pct / 100.0 * h0 / sh.velocity_m_s / dt) as u64
+                * if cyclic {
+                    (sh.max_cycles as u64 + 1) * 4
+                } else {
+                    1
+                },
+        }
+    }
 }
 
-/// The bottom cap's stress servo towards +-CSR sigma'_v0 (cyclic shear).
-fn set_cyclic_target(sh: &ShearSpec, device: &mut Device, sigma_v0: f64, csr: f64, sign: f64) {
-    let target = sign * csr * sigma_v0 * 1e3 * device.area_m2;
-    let bottom = device.bottom_cap;
-    device.bodies.bodies[bottom].drive[0] = Drive::Servo(
-        Servo::new(
-            target,
-            -1.0,
-            ServoLaw::Pfc {
-                alpha: sh.servo_gain,
-            },
-            sh.velocity_m_s,
-            1e5,
-        )
-        .with_dashpots(sh.servo_dashpots),
-    );
+/// One place for every stop criterion of the shear loop.
+fn stop_reason(sh: &ShearSpec, setup: &ShearSetup, ls: &ShearLoop, g: f64) -> Option<&'static str> {
+    if setup.cyclic && ls.liquefied.is_some() && sh.stop_at_liquefaction {
+        Some("liquefaction")
+    } else if setup.cyclic && g.abs() >= sh.target_strain_pct {
+        Some("target_strain")
+    } else if setup.cyclic && ls.cycle >= sh.max_cycles {
+        Some("cycle_limit")
+    } else if !setup.cyclic && g >= sh.target_strain_pct {
+        Some("target_strain")
+    } else if ls.n >= setup.max_steps {
+        Some("step_limit")
+    } else {
+        None
+    }
+}
+
+/// An output row: the logged peak, the top/bottom check, the files, and the unbalanced-force
+/// ratio's running mean.
+fn log_row(
+    files: &mut ShearFiles,
+    (world, device, engine): (&World, &Device, &Engine),
+    ls: &mut ShearLoop,
+    setup: &ShearSetup,
+    ch: &Channels,
+) -> Result<()> {
+    // the peak is the logged curve's, as a laboratory reads it (the force on the cap between
+    // two rows jumps with every rearrangement)
+    ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
+    // the seed's check, on output rows once shear is established
+    if ls.path > 0.1 && ch.tau_kpa.abs() > 0.2 * ls.tau_peak {
+        ls.top_bottom = ls
+            .top_bottom
+            .max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
+    }
+    let ub = record(files, world, device, engine, ls, setup, ch)?;
+    if ch.sigma_v_kpa < quasi_static::UNBALANCED_STRESS_FLOOR * ls.sigma_v0 {
+        ls.ub_unloaded += 1;
+    } else if ub.is_finite() {
+        ls.ub_sum += ub;
+        ls.ub_n += 1;
+    }
+    Ok(())
 }
 
 /// The start of shear: rings carried by the top cap, drives, effects' stage start, the warm
@@ -345,22 +381,7 @@ pub(super) fn shear_stage(
         x0_m: ls.x0,
         solid_volume_m3: st.solid,
     };
-    let cyclic = sh.mode == "cyclic";
-    let setup = ShearSetup {
-        cyclic,
-        csr: sh.csr.unwrap_or(0.0),
-        rate: sh.velocity_m_s / ls.h0,
-        d_mean: 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64,
-        rho: st.built.materials[st.built.particle_material as usize].density_kg_m3
-            * sc.simulation.density_scaling,
-        max_steps: (10.0 * sh.target_strain_pct / 100.0 * ls.h0 / sh.velocity_m_s / r.world.dt)
-            as u64
-            * if cyclic {
-                (sh.max_cycles as u64 + 1) * 4
-            } else {
-                1
-            },
-    };
+    let setup = ShearSetup::new(st, ls.h0, r.world.dt);
     let stopped;
     let mut last_save = Instant::now();
     loop {
@@ -391,40 +412,11 @@ pub(super) fn shear_stage(
             }
         }
         if ls.path >= ls.next_out {
-            // the peak is the logged curve's, as a laboratory reads it (the force on the cap
-            // between two rows jumps with every rearrangement)
-            ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
-            // the seed's check, on output rows once shear is established
-            if ls.path > 0.1 && ch.tau_kpa.abs() > 0.2 * ls.tau_peak {
-                ls.top_bottom = ls
-                    .top_bottom
-                    .max((ch.tau_top_kpa - ch.tau_kpa).abs() / ch.tau_kpa.abs());
-            }
-            let ub = record(&mut files, world, device, engine, &ls, &setup, &ch)?;
-            if ch.sigma_v_kpa < quasi_static::UNBALANCED_STRESS_FLOOR * ls.sigma_v0 {
-                ls.ub_unloaded += 1;
-            } else if ub.is_finite() {
-                ls.ub_sum += ub;
-                ls.ub_n += 1;
-            }
+            log_row(&mut files, (world, device, engine), &mut ls, &setup, &ch)?;
             ls.next_out += sh.output_interval_strain_pct;
         }
         if setup.cyclic {
-            let ratio = ch.tau_kpa / ls.sigma_v0;
-            if ls.phase > 0.0 && ratio >= setup.csr {
-                ls.phase = -1.0;
-                set_cyclic_target(sh, device, ls.sigma_v0, setup.csr, -1.0);
-            } else if ls.phase < 0.0 && ratio <= -setup.csr {
-                ls.phase = 1.0;
-                ls.cycle += 1;
-                ls.cycle_progress = 0.0;
-                set_cyclic_target(sh, device, ls.sigma_v0, setup.csr, 1.0);
-            }
-            let done = cycle_fraction(ls.cycle == 0, ls.phase, ratio / setup.csr);
-            ls.cycle_progress = ls.cycle_progress.max(done);
-            if g.abs() >= sh.liquefaction_strain_pct && ls.liquefied.is_none() {
-                ls.liquefied = Some(ls.cycle + 1);
-            }
+            follow_cycle(sh, &setup, device, &mut ls, &ch);
             progress.update(
                 "shear",
                 &format!("cycle {}, gamma {g:.3} %", ls.cycle + 1),
@@ -439,21 +431,8 @@ pub(super) fn shear_stage(
                 world.steps,
             );
         }
-        // one place for every stop criterion: a last row, then out
-        let stop = if setup.cyclic && ls.liquefied.is_some() && sh.stop_at_liquefaction {
-            Some("liquefaction")
-        } else if setup.cyclic && g.abs() >= sh.target_strain_pct {
-            Some("target_strain")
-        } else if setup.cyclic && ls.cycle >= sh.max_cycles {
-            Some("cycle_limit")
-        } else if !setup.cyclic && g >= sh.target_strain_pct {
-            Some("target_strain")
-        } else if ls.n >= setup.max_steps {
-            Some("step_limit")
-        } else {
-            None
-        };
-        if let Some(why) = stop {
+        // at a stop: a last row, then out
+        if let Some(why) = stop_reason(sh, &setup, &ls, g) {
             ls.tau_peak = ls.tau_peak.max(ch.tau_kpa.abs());
             record(&mut files, world, device, engine, &ls, &setup, &ch)?;
             stopped = why.to_string();
@@ -479,7 +458,18 @@ pub(super) fn shear_stage(
     if let Some(m) = files.ms {
         m.finish()?;
     }
-    let ch = channels(world, device, engine, &reference, &effects_list);
+    let gamma_final_pct = channels(world, device, engine, &reference, &effects_list).gamma_pct;
+    Ok(outcome(&ls, &setup, stopped, gamma_final_pct, names))
+}
+
+/// What the shear stage reports: its numbers and the quasi-static criteria it missed.
+fn outcome(
+    ls: &ShearLoop,
+    setup: &ShearSetup,
+    stopped_because: String,
+    gamma_final_pct: f64,
+    effects: Vec<String>,
+) -> ShearOutcome {
     let unbalanced_mean = if ls.ub_n > 0 {
         ls.ub_sum / ls.ub_n as f64
     } else {
@@ -487,55 +477,27 @@ pub(super) fn shear_stage(
     };
     let inertial_number =
         quasi_static::inertial_number(setup.rate, setup.d_mean, setup.rho, ls.sigma_v0 * 1e3);
-    let mut warnings = Vec::new();
-    let floor_pct = 100.0 * quasi_static::UNBALANCED_STRESS_FLOOR;
-    if ls.ub_n == 0 && ls.ub_unloaded > 0 {
-        warnings.push(format!(
-            "unbalanced-force ratio not judged: sigma'_v was below {floor_pct:.0} % of sigma'_v0 \
-             at every output row (the specimen liquefied)"
-        ));
-    } else if unbalanced_mean > quasi_static::UNBALANCED_LIMIT {
-        let over = if ls.ub_unloaded > 0 {
-            format!(
-                " (over the {} output rows with sigma'_v above {floor_pct:.0} % of sigma'_v0; \
-                 {} liquefied rows not judged)",
-                ls.ub_n, ls.ub_unloaded
-            )
-        } else {
-            String::new()
-        };
-        warnings.push(format!(
-            "mean unbalanced-force ratio {unbalanced_mean:.2e} exceeds the seed's {:.0e}{over}: \
-             shear more slowly",
-            quasi_static::UNBALANCED_LIMIT
-        ));
+    let warnings = quasi_static::Checks {
+        unbalanced_mean,
+        judged_rows: ls.ub_n,
+        unloaded_rows: ls.ub_unloaded,
+        inertial_number,
+        top_bottom: ls.top_bottom,
     }
-    if inertial_number > quasi_static::INERTIAL_LIMIT {
-        warnings.push(format!(
-            "inertial number {inertial_number:.2e} exceeds {:.0e}: not quasi-static",
-            quasi_static::INERTIAL_LIMIT
-        ));
-    }
-    if ls.top_bottom > quasi_static::TOP_BOTTOM_LIMIT {
-        warnings.push(format!(
-            "top and bottom shear stresses differ by up to {:.1} % (seed's limit {:.1} %)",
-            100.0 * ls.top_bottom,
-            100.0 * quasi_static::TOP_BOTTOM_LIMIT
-        ));
-    }
-    Ok(ShearOutcome {
+    .warnings();
+    ShearOutcome {
         height_m: ls.h0,
         sigma_v0_kpa: ls.sigma_v0,
         cycles_to_liquefaction: ls.liquefied,
-        stopped_because: stopped,
-        gamma_final_pct: ch.gamma_pct,
+        stopped_because,
+        gamma_final_pct,
         tau_peak_kpa: ls.tau_peak,
         unbalanced_mean,
         inertial_number,
         top_bottom: ls.top_bottom,
         warnings,
-        effects: names,
-    })
+        effects,
+    }
 }
 
 fn channels(
@@ -583,18 +545,4 @@ fn step_with_effects(
         .step(world, &mut device.bodies)
         .map_err(stopped("shear"))?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    #[test]
-    fn cycle_fraction_follows_the_stress_path() {
-        let f = super::cycle_fraction;
-        assert_eq!(f(true, 1.0, 0.0), 0.0);
-        assert!((f(true, 1.0, 0.5) - 0.5 / 3.0).abs() < 1e-12);
-        assert!((f(true, -1.0, 1.0) - 1.0 / 3.0).abs() < 1e-12);
-        assert!((f(true, -1.0, -1.0) - 1.0).abs() < 1e-12);
-        assert!((f(false, 1.0, -1.0)).abs() < 1e-12);
-        assert!((f(false, -1.0, 0.0) - 0.75).abs() < 1e-12);
-    }
 }

@@ -238,29 +238,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         .collect();
     // every run is independent: run them all in parallel
     let seed = study.model_seed();
-    let mut jobs = vec![StudyRun::AsIs {
-        tag: "baseline".into(),
-    }];
-    jobs.extend(SCATTER_SEEDS.iter().map(|o| StudyRun::Packing {
-        seed: seed.wrapping_add(*o),
-    }));
-    // (the baseline and these packings come first in the results)
-    for info in &candidates {
-        if info.params.is_empty() {
-            jobs.push(probe(
-                info.name,
-                BTreeMap::new(),
-                format!("{}-on", info.name),
-            ));
-        }
-        for p in info.params.iter().take(1) {
-            for (k, x) in [("half", 0.5 * p.probe), ("probe", p.probe)] {
-                let mut m = BTreeMap::new();
-                m.insert(p.name.to_string(), x);
-                jobs.push(probe(info.name, m, format!("{}-{k}", info.name)));
-            }
-        }
-    }
+    let jobs = first_round(seed, &candidates);
     let mut results = study.run_batch(&jobs).into_iter();
     let base = results
         .next()
@@ -274,53 +252,12 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     let mut failed = Vec::new();
     let mut packings = vec![base.clone()];
     packings.extend(scatter_packings(study, &seeds, first, &mut failed)?);
-    let mut pairs = Vec::new();
-    for i in 0..packings.len() {
-        for j in i + 1..packings.len() {
-            pairs.push(study.distance(&packings[i], &packings[j]));
-        }
-    }
-    let scatter = pairs.iter().sum::<f64>() / pairs.len() as f64;
-    let mut by_effect: BTreeMap<String, Vec<ProbeRun>> = BTreeMap::new();
-    let mut not_applicable: BTreeMap<String, String> = BTreeMap::new();
-    for (job, r) in jobs.into_iter().skip(1 + seeds.len()).zip(results) {
-        let StudyRun::Probe { effect, params, .. } = job else {
-            unreachable!("probes follow the baseline and the packings")
-        };
-        match r {
-            Ok(s) => by_effect.entry(effect).or_default().push((params, s)),
-            // an effect that does not fit this device or specimen is reported, not fatal
-            Err(e) => {
-                not_applicable.insert(effect, format!("{e:#}"));
-            }
-        }
-    }
+    let scatter = mean_distance(study, &packings);
+    let probes = jobs.into_iter().skip(1 + seeds.len()).zip(results);
+    let (mut by_effect, not_applicable) = by_effect(probes);
     let e0 = base.error;
     reach_out(study, &candidates, e0, &mut by_effect, &mut failed);
-    // the scenario's own value of each parameter is where the baseline stands: the
-    // parameter's default, or a probe whose run is the baseline's own (a cap friction probed
-    // at the scenario's value); such an effect gets one more probe, at a quarter of it
-    let mut own = BTreeMap::new();
-    let mut extra = Vec::new();
-    for info in &candidates {
-        let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) else {
-            continue;
-        };
-        let lo = p.default.unwrap_or(p.min).max(p.min);
-        // every probe equal to the baseline: the effect does nothing here, probe no more
-        let same: Vec<_> = runs.iter().filter(|r| r.1.error == e0).collect();
-        match same.first() {
-            Some(r) if same.len() < runs.len() => {
-                let x = r.0[p.name];
-                own.insert(info.name, x);
-                let m = BTreeMap::from([(p.name.to_string(), 0.25 * x)]);
-                extra.push(probe(info.name, m, format!("{}-quarter", info.name)));
-            }
-            _ => {
-                own.insert(info.name, lo);
-            }
-        }
-    }
+    let (own, extra) = own_values(&candidates, &by_effect, e0);
     // the parabola through the baseline and the probes estimates each parameter
     let estimate_of = |info: &EffectInfo, runs: &[ProbeRun]| {
         let p = &info.params[0];
@@ -406,6 +343,99 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         reused_runs: study.reused(),
         cluster: study.cluster_log(),
     })
+}
+
+/// The first round: the baseline, the scatter packings, and each candidate switched on or
+/// at half and all of its probe value.
+fn first_round(seed: u64, candidates: &[EffectInfo]) -> Vec<StudyRun> {
+    let mut jobs = vec![StudyRun::AsIs {
+        tag: "baseline".into(),
+    }];
+    jobs.extend(SCATTER_SEEDS.iter().map(|o| StudyRun::Packing {
+        seed: seed.wrapping_add(*o),
+    }));
+    // (the baseline and these packings come first in the results)
+    for info in candidates {
+        if info.params.is_empty() {
+            jobs.push(probe(
+                info.name,
+                BTreeMap::new(),
+                format!("{}-on", info.name),
+            ));
+        }
+        for p in info.params.iter().take(1) {
+            for (k, x) in [("half", 0.5 * p.probe), ("probe", p.probe)] {
+                let mut m = BTreeMap::new();
+                m.insert(p.name.to_string(), x);
+                jobs.push(probe(info.name, m, format!("{}-{k}", info.name)));
+            }
+        }
+    }
+    jobs
+}
+
+/// The mean distance between every two of `packings`: the scatter between packings.
+fn mean_distance(study: &Study, packings: &[Scored]) -> f64 {
+    let mut pairs = Vec::new();
+    for i in 0..packings.len() {
+        for j in i + 1..packings.len() {
+            pairs.push(study.distance(&packings[i], &packings[j]));
+        }
+    }
+    pairs.iter().sum::<f64>() / pairs.len() as f64
+}
+
+/// The probes' results by effect, and the effects that do not fit this device or specimen
+/// with their error (reported, not fatal).
+fn by_effect(
+    probes: impl Iterator<Item = (StudyRun, Result<Scored>)>,
+) -> (BTreeMap<String, Vec<ProbeRun>>, BTreeMap<String, String>) {
+    let mut by_effect: BTreeMap<String, Vec<ProbeRun>> = BTreeMap::new();
+    let mut not_applicable: BTreeMap<String, String> = BTreeMap::new();
+    for (job, r) in probes {
+        let StudyRun::Probe { effect, params, .. } = job else {
+            unreachable!("probes follow the baseline and the packings")
+        };
+        match r {
+            Ok(s) => by_effect.entry(effect).or_default().push((params, s)),
+            Err(e) => {
+                not_applicable.insert(effect, format!("{e:#}"));
+            }
+        }
+    }
+    (by_effect, not_applicable)
+}
+
+/// The scenario's own value of each parameter is where the baseline stands: the
+/// parameter's default, or a probe whose run is the baseline's own (a cap friction probed
+/// at the scenario's value); such an effect gets one more probe, at a quarter of it.
+fn own_values<'a>(
+    candidates: &'a [EffectInfo],
+    by_effect: &BTreeMap<String, Vec<ProbeRun>>,
+    e0: f64,
+) -> (BTreeMap<&'a str, f64>, Vec<StudyRun>) {
+    let mut own = BTreeMap::new();
+    let mut extra = Vec::new();
+    for info in candidates {
+        let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) else {
+            continue;
+        };
+        let lo = p.default.unwrap_or(p.min).max(p.min);
+        // every probe equal to the baseline: the effect does nothing here, probe no more
+        let same: Vec<_> = runs.iter().filter(|r| r.1.error == e0).collect();
+        match same.first() {
+            Some(r) if same.len() < runs.len() => {
+                let x = r.0[p.name];
+                own.insert(info.name, x);
+                let m = BTreeMap::from([(p.name.to_string(), 0.25 * x)]);
+                extra.push(probe(info.name, m, format!("{}-quarter", info.name)));
+            }
+            _ => {
+                own.insert(info.name, lo);
+            }
+        }
+    }
+    (own, extra)
 }
 
 /// The candidates ranked by the share of the baseline error `base` they remove above the

@@ -8,6 +8,7 @@
 //! point and its neighbours, halving the spacing every round. Switches are compared on
 //! against off. Every evaluation is a run and appears in the history with its error.
 use super::probe::{ClusterLog, Study, StudyRun};
+use crate::effects::{EffectInfo, Param};
 use anyhow::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -65,22 +66,7 @@ pub fn calibrate_batched(
     mut report: impl FnMut(&Iteration),
 ) -> Result<Calibration> {
     let batch = batch.max(2);
-    let Some(info) = study.catalogue.info(effect).cloned() else {
-        let names: Vec<&str> = study.catalogue.infos().map(|i| i.name).collect();
-        bail!(
-            "--with {effect}: unknown effect (known: {})",
-            names.join(", ")
-        );
-    };
-    if study.present().iter().any(|p| p == effect) {
-        bail!("--with {effect}: the scenario already has this effect; remove it from [effects] to calibrate it");
-    }
-    if info.params.len() > 1 {
-        bail!(
-            "--with {effect}: calibration of {} parameters is not supported",
-            info.params.len()
-        );
-    }
+    let info = calibrated_effect(study, effect)?;
     let before = StudyRun::AsIs {
         tag: "calibrate-before".into(),
     };
@@ -142,18 +128,7 @@ pub fn calibrate_batched(
         eval(&[None], &mut history)?;
         return finish(effect, history, study.cluster_log());
     };
-    let lo0 = p.default.unwrap_or(p.min).max(p.min);
-    // a parameter whose range spans many decades of its probe (a stiffness, a force) is
-    // searched on a log scale over a wider bracket: diagnose's estimate of such a parameter
-    // can be off by a factor of a few
-    let scale = p.max / p.probe.max(f64::MIN_POSITIVE) > 1e3;
-    let (lo, hi) = match start {
-        Some(s) if scale && s > 0.0 => ((s * 0.25).max(lo0), (s * 4.0).min(p.max)),
-        Some(s) => ((s * 0.25).max(lo0), (s * 2.0).min(p.max).max(lo0 + 1e-12)),
-        None if scale => ((p.probe * 0.1).max(lo0), p.max.min(10.0 * p.probe)),
-        None => (lo0, p.max.min(4.0 * p.probe)),
-    };
-    let log = scale && lo > 0.0;
+    let (lo, hi, log) = bracket(p, start);
     let to = |x: f64| if log { x.ln() } else { x };
     let from = |u: f64| if log { u.exp() } else { u };
     let (lo, hi) = (to(lo), to(hi));
@@ -166,28 +141,7 @@ pub fn calibrate_batched(
         let round: Vec<f64> = if tried.is_empty() {
             first_round(start.map(to).filter(|u| *u > lo && *u < hi), lo, hi, batch)
         } else {
-            let b = tried
-                .iter()
-                .copied()
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .unwrap();
-            let below = tried.iter().filter(|t| t.0 < b.0).map(|t| t.0);
-            let above = tried.iter().filter(|t| t.0 > b.0).map(|t| t.0);
-            let l = below.fold(lo, f64::max);
-            let r = above.fold(hi, f64::min);
-            let err = |u: f64| {
-                tried
-                    .iter()
-                    .find(|t| t.0 == u)
-                    .map_or(f64::INFINITY, |t| t.1)
-            };
-            let (below, above) = around(l, b.0, r, batch);
-            // fewer runs left than a round: the side whose neighbour scored better first
-            if left < batch && err(r) < err(l) {
-                above.into_iter().chain(below).collect()
-            } else {
-                below.into_iter().chain(above).collect()
-            }
+            refine_round(&tried, (lo, hi), batch, left)
         };
         let round: Vec<f64> = round.into_iter().take(left).collect();
         let xs: Vec<Option<f64>> = round.iter().map(|u| Some(from(*u))).collect();
@@ -196,6 +150,71 @@ pub fn calibrate_batched(
         tried.extend(round.into_iter().zip(errors));
     }
     finish(effect, history, study.cluster_log())
+}
+
+/// The effect `--with` names, checked: known, not already in the scenario, at most one
+/// parameter.
+fn calibrated_effect(study: &Study, effect: &str) -> Result<EffectInfo> {
+    let Some(info) = study.catalogue.info(effect).cloned() else {
+        let names: Vec<&str> = study.catalogue.infos().map(|i| i.name).collect();
+        bail!(
+            "--with {effect}: unknown effect (known: {})",
+            names.join(", ")
+        );
+    };
+    if study.present().iter().any(|p| p == effect) {
+        bail!("--with {effect}: the scenario already has this effect; remove it from [effects] to calibrate it");
+    }
+    if info.params.len() > 1 {
+        bail!(
+            "--with {effect}: calibration of {} parameters is not supported",
+            info.params.len()
+        );
+    }
+    Ok(info)
+}
+
+/// The bracket searched for parameter `p` and whether on a log scale: a parameter whose
+/// range spans many decades of its probe (a stiffness, a force) is searched on a log scale
+/// over a wider bracket, since diagnose's estimate of such a parameter can be off by a
+/// factor of a few.
+fn bracket(p: &Param, start: Option<f64>) -> (f64, f64, bool) {
+    let lo0 = p.default.unwrap_or(p.min).max(p.min);
+    let scale = p.max / p.probe.max(f64::MIN_POSITIVE) > 1e3;
+    let (lo, hi) = match start {
+        Some(s) if scale && s > 0.0 => ((s * 0.25).max(lo0), (s * 4.0).min(p.max)),
+        Some(s) => ((s * 0.25).max(lo0), (s * 2.0).min(p.max).max(lo0 + 1e-12)),
+        None if scale => ((p.probe * 0.1).max(lo0), p.max.min(10.0 * p.probe)),
+        None => (lo0, p.max.min(4.0 * p.probe)),
+    };
+    (lo, hi, scale && lo > 0.0)
+}
+
+/// A later round: the midpoints between the best point tried and its neighbours (the
+/// bracket's ends when it has none); with fewer runs left than a round, the side whose
+/// neighbour scored better first.
+fn refine_round(tried: &[(f64, f64)], (lo, hi): (f64, f64), batch: usize, left: usize) -> Vec<f64> {
+    let b = tried
+        .iter()
+        .copied()
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .expect("a round was tried");
+    let below = tried.iter().filter(|t| t.0 < b.0).map(|t| t.0);
+    let above = tried.iter().filter(|t| t.0 > b.0).map(|t| t.0);
+    let l = below.fold(lo, f64::max);
+    let r = above.fold(hi, f64::min);
+    let err = |u: f64| {
+        tried
+            .iter()
+            .find(|t| t.0 == u)
+            .map_or(f64::INFINITY, |t| t.1)
+    };
+    let (below, above) = around(l, b.0, r, batch);
+    if left < batch && err(r) < err(l) {
+        above.into_iter().chain(below).collect()
+    } else {
+        below.into_iter().chain(above).collect()
+    }
 }
 
 /// The first round's points in the bracket `(lo, hi)`: the start itself (diagnose's

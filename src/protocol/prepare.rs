@@ -349,16 +349,20 @@ mod tests {
     use super::*;
     use crate::scenario::{self, Scenario};
 
-    /// The quick gravel twin at 100 kPa, Dr 49 %, with its `preparation.mu_r` line replaced.
+    /// The quick gravel twin at 100 kPa, Dr 49 %, prepared the seed's way (its two pins on the
+    /// preparation taken out), with `prep_mu_r` as its `preparation.mu_r` line.
     fn gravel(prep_mu_r: &str) -> Stages {
         let path = Path::new(env!("CARGO_MANIFEST_DIR"))
             .join("scenarios/quick/gravel/mono-100kPa-Dr49.toml");
         let text = std::fs::read_to_string(&path).unwrap();
+        let pinned = "\nexpansion_part_friction = true\n";
         assert!(
-            text.contains("\nmu_r = 0.0\n"),
-            "the twin gives preparation.mu_r"
+            text.contains("\nmu_r = 0.0\n") && text.contains(pinned),
+            "the twin pins preparation.mu_r and the parts' friction in the expansion"
         );
-        let text = text.replace("\nmu_r = 0.0\n", &format!("\n{prep_mu_r}\n"));
+        let text = text
+            .replace("\nmu_r = 0.0\n", &format!("\n{prep_mu_r}\n"))
+            .replace(pinned, "\n");
         let sc = match scenario::parse(&text, &path, &["preparation.settle_steps=1".into()]) {
             Ok(Scenario::Shear(sc)) => *sc,
             _ => panic!("the quick gravel twin is a shear scenario"),

@@ -48,6 +48,13 @@ fn fixed(key: &'static str, value: &'static str) -> KnobKey {
 /// The catalogue of built-in effects.
 pub fn builtin() -> Catalogue {
     let mut c = Catalogue::empty();
+    contact_and_device(&mut c);
+    runtime(&mut c);
+    c
+}
+
+/// The knobs over contact and device keys, and the ring-to-ring friction.
+fn contact_and_device(c: &mut Catalogue) {
     c.register(
         EffectInfo {
             name: "rolling_resistance",
@@ -108,7 +115,7 @@ pub fn builtin() -> Catalogue {
             name: "end_rings_fixed",
             params: vec![p("count", "rings", None, 0.0, 10.0, 1.0)],
             physics:
-                "The rings next to each cap move with that cap (seed A-3 and the gravel device).",
+                "Rings held by each cap (seed A-3, B-3): at the bottom the ones next to it move with it, at the top the ones below the ring the cap sits in stay with it.",
             signature:
                 "Better shear transfer: smaller gaps at the caps, higher tau after the peak.",
             shear_only: false,
@@ -123,6 +130,10 @@ pub fn builtin() -> Catalogue {
             }))
         },
     );
+}
+
+/// The runtime effects of the cap, the device and the friction schedule, and the dashpots.
+fn runtime(c: &mut Catalogue) {
     c.register(
         EffectInfo {
             name: "cap_glue",
@@ -189,7 +200,6 @@ pub fn builtin() -> Catalogue {
         },
         |v| Ok(Box::new(ViscousDamping { beta: v["beta"] })),
     );
-    c
 }
 
 struct RollingResistance {

@@ -10,6 +10,7 @@
 pub mod common;
 pub mod free;
 pub mod shear;
+mod shear_checks;
 
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::Path;

@@ -126,7 +126,7 @@ pub fn synthesize(scenario_path: &Path, lab: &Path, truth: f64, noise: f64) -> R
         lab,
         Progress::silent(),
     )?;
-    sheardem::lab::measured::read(lab)
+    Ok(sheardem::lab::measured::read(lab)?)
 }
 
 /// The loop on a study of the scenario as it is against the measurements: diagnose with the

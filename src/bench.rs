@@ -2,10 +2,10 @@
 //! spheres in a frictionless cylinder on a floor, Hertz-Mindlin with restitution 0.9, timed
 //! over N steps of 1e-6 s, the set-up of the LIGGGHTS and LAMMPS inputs in `benches/peers/`.
 use crate::engine::{BroadPhaseKind, Engine, Particles, Wall, WallSet, World};
+use crate::error::{bail, Context, Result};
 use crate::scenario::common::{ContactSpec, WallContact};
 use crate::shapes::RingShape;
 use crate::Vec3;
-use anyhow::{bail, Context, Result};
 use contact::Material;
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;

@@ -29,6 +29,7 @@ pub mod bench;
 pub mod device;
 pub mod effects;
 pub mod engine;
+pub mod error;
 pub mod lab;
 pub mod measure;
 pub mod output;
@@ -39,6 +40,8 @@ pub mod shapes;
 pub mod specimen;
 pub mod table;
 pub mod validation;
+
+pub use error::{Error, Result};
 
 /// Three-vector of f64, the type of every position, velocity and force.
 pub type Vec3 = nalgebra::Vector3<f64>;

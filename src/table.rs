@@ -6,7 +6,7 @@
 //! crate (which writes the outputs and reads them back for reports): csv's record positions
 //! leave blank and comment lines out of the line count, and a user's error must name the
 //! line the user sees in an editor.
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 
 /// A parsed table: its header and its data rows, in file order.
 pub struct Table<'a> {

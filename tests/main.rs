@@ -2,6 +2,7 @@
 mod common;
 
 mod any_seed;
+mod architecture;
 mod bad_input;
 mod broad_phase;
 mod device;

@@ -115,10 +115,10 @@ impl Effect for Picky {
     }
 }
 
-fn picky(p: &BTreeMap<String, f64>) -> anyhow::Result<Box<dyn Effect>> {
+fn picky(p: &BTreeMap<String, f64>) -> sheardem::Result<Box<dyn Effect>> {
     let x = p.get("x").copied().unwrap_or(0.0);
     if x > 0.5 {
-        anyhow::bail!("picky: x = {x} is more than this device allows");
+        sheardem::bail!("picky: x = {x} is more than this device allows");
     }
     Ok(Box::new(Picky))
 }

@@ -316,9 +316,6 @@ pub(crate) fn write_calibrated(
         c.error_before,
         c.error_after
     );
-    sheardem::output::write_atomic(
-        out,
-        (header + &toml::to_string(&table).context("cannot write the calibrated scenario")?)
-            .as_bytes(),
-    )
+    let text = header + &toml::to_string(&table).context("cannot write the calibrated scenario")?;
+    Ok(sheardem::output::write_atomic(out, text.as_bytes())?)
 }

@@ -47,7 +47,7 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<()> {
     let vary = vary
         .iter()
         .map(|v| sweep::parse_vary(v))
-        .collect::<Result<Vec<_>>>()?;
+        .collect::<sheardem::Result<Vec<_>>>()?;
     if vary.is_empty() && seeds.is_none() {
         bail!("a sweep needs --vary KEY=V1,V2,... or --seeds N");
     }
@@ -131,5 +131,9 @@ pub(crate) fn sweep(args: SweepArgs) -> Result<()> {
 }
 
 pub(crate) fn task(args: TaskArgs) -> Result<()> {
-    sheardem::lab::task::run_task(&args.plan, args.index, sheardem::effects::builtin())
+    Ok(sheardem::lab::task::run_task(
+        &args.plan,
+        args.index,
+        sheardem::effects::builtin(),
+    )?)
 }

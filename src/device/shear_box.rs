@@ -6,7 +6,7 @@
 use super::body::{Bodies, Drive};
 use super::Device;
 use crate::engine::{Wall, WallSet};
-use anyhow::{bail, Result};
+use crate::error::{bail, Result};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;
 use serde::Deserialize;

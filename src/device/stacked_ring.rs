@@ -7,8 +7,8 @@
 use super::body::{Bodies, Drive};
 use super::Device;
 use crate::engine::{Wall, WallId, WallSet};
+use crate::error::{bail, Result};
 use crate::shapes::{DiscShape, RingShape};
-use anyhow::{bail, Result};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;
 use serde::Deserialize;
@@ -92,7 +92,7 @@ impl StackedRingSpec {
     pub fn validate(&self) -> Result<()> {
         /// Wall ids are 16-bit and every ring is a wall.
         const MAX_RINGS: usize = 10_000;
-        let pos = |k: &str, v: f64| {
+        let pos = |k: &str, v: f64| -> Result<()> {
             if !(v > 0.0) || !v.is_finite() {
                 bail!("device.{k} = {v} must be positive");
             }

@@ -2,10 +2,10 @@
 use super::{Catalogue, Effect, EffectInfo, KnobKey, KnobValue, Param, RunCtx, Stage};
 use crate::device::{Device, Drive};
 use crate::engine::World;
+use crate::error::{bail, Result};
 use crate::measure::boundary::Channels;
 use crate::scenario::shear::{ShearScenario, CAP_FRICTION_RANGE, RING_FRICTION_RANGE};
 use crate::Vec3;
-use anyhow::{bail, Result};
 
 fn p(
     name: &'static str,

@@ -27,9 +27,9 @@ pub use catalogue::builtin;
 
 use crate::device::Device;
 use crate::engine::{Neighbours, World};
+use crate::error::{bail, Result};
 use crate::measure::boundary::Channels;
 use crate::scenario::shear::ShearScenario;
-use anyhow::{bail, Result};
 use std::collections::BTreeMap;
 
 /// The stage a run is in.
@@ -210,7 +210,7 @@ impl Catalogue {
         for (k, v) in table {
             if k == "enabled" {
                 enabled = v.as_bool().ok_or_else(|| {
-                    anyhow::anyhow!("effects.{name}.enabled must be true or false")
+                    crate::input_error!("effects.{name}.enabled must be true or false")
                 })?;
                 continue;
             }

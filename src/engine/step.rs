@@ -6,9 +6,9 @@ use super::interactions::Interactions;
 use super::neighbours::Neighbours;
 use super::particles::Particles;
 use super::walls::WallSet;
+pub use crate::error::StepError;
 use crate::Vec3;
 use std::time::{Duration, Instant};
-use thiserror::Error;
 
 /// Everything a step advances: particles, walls, their interactions and the clock.
 #[derive(Clone)]
@@ -43,58 +43,6 @@ pub trait StepHook {
 }
 
 impl StepHook for () {}
-
-/// Why a step failed.
-#[derive(Debug, Clone, Error, PartialEq)]
-#[non_exhaustive]
-pub enum StepError {
-    /// A particle's position, velocity or force is not finite.
-    #[error("particle {particle} has a non-finite state at step {step} (t = {time:.6e} s); the timestep is probably too large for the contact stiffness")]
-    NonFinite {
-        /// Particle id.
-        particle: usize,
-        /// Step number.
-        step: u64,
-        /// Simulated time.
-        time: f64,
-    },
-    /// A contact overlaps by more than the guard allows.
-    #[error("particle {particle} overlaps {other} by {overlap:.3e} m, {percent:.1} % of its radius (limit {limit:.1} %), at step {step} (t = {time:.6e} s); likely causes: a timestep too large for the contact stiffness, bodies driven into each other too fast, or a radius change too abrupt")]
-    Overlap {
-        /// Particle id.
-        particle: usize,
-        /// The other body ("particle 7" or "wall ring3").
-        other: String,
-        /// Overlap (m).
-        overlap: f64,
-        /// Overlap over the smaller radius (%).
-        percent: f64,
-        /// The guard's limit (%).
-        limit: f64,
-        /// Step number.
-        step: u64,
-        /// Simulated time.
-        time: f64,
-    },
-    /// A particle moves faster than the guard allows.
-    #[error("particle {particle} at ({:.4}, {:.4}, {:.4}) m moves at {speed:.3} m/s (limit {limit:.3} m/s; total kinetic energy {kinetic_j:.3e} J) at step {step} (t = {time:.6e} s); the run is blowing up: likely a timestep too large for the contact stiffness, overlaps made by a radius change, or a wall driven too fast", position.x, position.y, position.z)]
-    Runaway {
-        /// Particle id.
-        particle: usize,
-        /// Its position (m).
-        position: crate::Vec3,
-        /// Its speed (m/s).
-        speed: f64,
-        /// The guard's limit (m/s).
-        limit: f64,
-        /// Translational kinetic energy of all particles (J).
-        kinetic_j: f64,
-        /// Step number.
-        step: u64,
-        /// Simulated time.
-        time: f64,
-    },
-}
 
 /// Steps between two runaway checks.
 pub const GUARD_INTERVAL: u64 = 16;

@@ -35,9 +35,9 @@ pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interact
 }
 
 /// Refuse a timestep above `safety` x `critical`, naming both numbers.
-pub fn check(dt: f64, safety: f64, critical: f64) -> anyhow::Result<()> {
+pub fn check(dt: f64, safety: f64, critical: f64) -> crate::Result<()> {
     if dt > safety * critical {
-        anyhow::bail!(
+        crate::bail!(
             "simulation.dt_s = {dt:.4e} s exceeds the stable limit {:.4e} s ({safety} x the critical timestep \
              {critical:.4e} s); lower dt_s or, knowingly, raise simulation.dt_safety",
             safety * critical

@@ -9,7 +9,7 @@
 //! against off. Every evaluation is a run and appears in the history with its error.
 use super::probe::{ClusterLog, Study, StudyRun};
 use crate::effects::{EffectInfo, Param};
-use anyhow::{bail, Result};
+use crate::error::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 

@@ -12,7 +12,7 @@
 pub use super::parabola::parabola_through;
 use super::probe::{ClusterLog, Scored, Study, StudyRun};
 use crate::effects::EffectInfo;
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -127,7 +127,7 @@ fn scatter_packings(
 ) -> Result<Vec<Scored>> {
     let mut done = Vec::new();
     // (the packing's own seed, the seed last tried, its error)
-    let mut pending: Vec<(u64, u64, anyhow::Error)> = Vec::new();
+    let mut pending: Vec<(u64, u64, crate::Error)> = Vec::new();
     for (seed, r) in seeds.iter().zip(first) {
         match r {
             Ok(s) => done.push(s),
@@ -170,7 +170,7 @@ fn scatter_packings(
         });
     }
     if done.is_empty() {
-        anyhow::bail!(
+        crate::bail!(
             "no packing besides the model's could be run to measure the scatter between packings: {}",
             failed
                 .iter()

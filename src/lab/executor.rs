@@ -1,38 +1,14 @@
 //! Where a study's runs go: this machine's worker pool, or a Slurm cluster as job arrays.
 //!
 //! The runs of a study (diagnose, calibrate, sweep) are independent, so a round of them is
-//! either spread over the local threads ([`super::probe::run_all`]) or submitted as one
+//! either spread over the local threads ([`super::pool::run_all`]) or submitted as one
 //! `sbatch --array` job ([`super::slurm`]) whose tasks each make one run into the study's
 //! directory. Both write the same files; the study scores what the runs wrote, so a study
 //! gives the same numbers on either.
+pub use crate::error::ExecutorError;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
-use thiserror::Error;
-
-/// What can be wrong with the executor's settings.
-#[derive(Debug, Error)]
-pub enum ExecutorError {
-    /// The cluster configuration file cannot be read.
-    #[error("cannot read the cluster configuration {path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
-    /// The cluster configuration file is not valid.
-    #[error("{path}: {message}")]
-    Invalid {
-        /// The file.
-        path: PathBuf,
-        /// What is wrong.
-        message: String,
-    },
-    /// A setting out of its range.
-    #[error("{0}")]
-    Setting(String),
-}
 
 /// Where the runs of a study go.
 #[derive(Debug, Clone, Default)]

@@ -1,8 +1,8 @@
 //! Measured data: CSV with `gamma_pct,tau_kpa,sigma_v_kpa` (required) and `time_s`, `cycle`,
 //! `ru` (optional), rows in test order, blank lines and `#` comments allowed; an optional
 //! sidecar `FILE.json` with the test's metadata. Bad rows are reported by line number.
+use crate::error::{bail, Context, Result};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

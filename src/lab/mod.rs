@@ -17,6 +17,8 @@ pub mod diagnose;
 pub mod executor;
 pub mod measured;
 pub mod parabola;
+pub mod plan;
+pub mod pool;
 pub mod probe;
 pub mod slurm;
 pub mod sweep;

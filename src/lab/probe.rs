@@ -5,13 +5,15 @@
 use super::compare::{compare, Comparison};
 use super::executor::Executor;
 use super::measured::{Measured, Sample};
-use super::task::{Plan, StudySource};
+pub use super::plan::StudyRun;
+use super::plan::{Plan, StudySource};
+use super::pool::run_all;
 use crate::effects::{self, Catalogue, Effect};
+use crate::error::{Context, Result};
 use crate::protocol::progress::Progress;
 use crate::protocol::shear_test::{self, ConsolidatedSpecimen};
 use crate::scenario::shear::ShearScenario;
-use anyhow::{Context, Result};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -64,54 +66,6 @@ pub struct ClusterLog {
     pub jobs: Vec<u64>,
     /// Tasks submitted again after ending without a result.
     pub resubmitted_tasks: usize,
-}
-
-/// One run a study makes.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "run", rename_all = "snake_case")]
-pub enum StudyRun {
-    /// The scenario as it is, on the model's packing, in sub-folder `tag`.
-    AsIs {
-        /// Sub-folder.
-        tag: String,
-    },
-    /// The scenario as it is, prepared from another packing seed, in `packing-SEED`.
-    Packing {
-        /// Packing seed.
-        seed: u64,
-    },
-    /// One more effect at these parameters, in sub-folder `tag`.
-    Probe {
-        /// Effect name.
-        effect: String,
-        /// Its parameters.
-        params: BTreeMap<String, f64>,
-        /// Sub-folder.
-        tag: String,
-    },
-}
-
-impl StudyRun {
-    /// The run's sub-folder in the study's output directory.
-    pub fn tag(&self) -> String {
-        match self {
-            StudyRun::AsIs { tag } | StudyRun::Probe { tag, .. } => tag.clone(),
-            StudyRun::Packing { seed } => format!("packing-{seed}"),
-        }
-    }
-
-    /// What the run is, whatever its folder: runs with the same key give the same channels.
-    fn key(&self) -> String {
-        match self {
-            StudyRun::AsIs { .. } => {
-                format!("{:?} {:?}", None::<&str>, BTreeMap::<String, f64>::new())
-            }
-            StudyRun::Packing { seed } => format!("packing {seed}"),
-            StudyRun::Probe { effect, params, .. } => {
-                format!("{:?} {params:?}", Some(effect.as_str()))
-            }
-        }
-    }
 }
 
 /// One scored run.
@@ -316,7 +270,10 @@ impl Study {
         if let Executor::Slurm(opts) = &self.executor {
             if let Err(e) = self.on_cluster(opts, runs) {
                 let why = format!("{e:#}");
-                return runs.iter().map(|_| Err(anyhow::anyhow!("{why}"))).collect();
+                return runs
+                    .iter()
+                    .map(|_| Err(crate::input_error!("{why}")))
+                    .collect();
             }
         }
         let prepares = |r: &StudyRun| match r {
@@ -428,7 +385,7 @@ impl Study {
     fn once(&self, run: &StudyRun, make: impl FnOnce() -> Result<PathBuf>) -> Result<Scored> {
         let key = run.key();
         if let Some(e) = self.failed.lock().unwrap().get(&key) {
-            anyhow::bail!("{e}");
+            crate::bail!("{e}");
         }
         let known = self.done.lock().unwrap().get(&key).cloned();
         let samples = match known {
@@ -600,80 +557,5 @@ impl Study {
             meta: self.measured.meta.clone(),
         };
         compare(&as_measured(a), &as_measured(b)).error
-    }
-}
-
-/// Run `f(index, item)` on every item, spread over as many workers as rayon has threads: each
-/// worker takes the next item when its last run ends, the costliest first (`cost`, larger
-/// first; equal costs in the items' order), and runs it on a one-thread pool of its own, so
-/// that no run's engine waits on another's steps and no long run is left for the end. The
-/// results come back in the items' order; each run's numbers are the same bits as on any
-/// number of threads.
-pub fn run_all<T: Sync, R: Send>(
-    items: &[T],
-    cost: impl Fn(&T) -> u32,
-    f: impl Fn(usize, &T) -> R + Sync,
-) -> Vec<R> {
-    let workers = rayon::current_num_threads().min(items.len());
-    if workers <= 1 {
-        return items.iter().enumerate().map(|(i, x)| f(i, x)).collect();
-    }
-    let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by_key(|&i| std::cmp::Reverse(cost(&items[i])));
-    let next = AtomicUsize::new(0);
-    let slots: Vec<Mutex<Option<R>>> = items.iter().map(|_| Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..workers {
-            scope.spawn(|| {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(1)
-                    .build()
-                    .expect("a one-thread pool");
-                loop {
-                    let k = next.fetch_add(1, Ordering::Relaxed);
-                    let Some(&i) = order.get(k) else { break };
-                    let r = pool.install(|| f(i, &items[i]));
-                    *slots[i].lock().unwrap() = Some(r);
-                }
-            });
-        }
-    });
-    slots
-        .into_iter()
-        .map(|m| m.into_inner().unwrap().expect("every item was run"))
-        .collect()
-}
-
-#[cfg(test)]
-mod tests {
-    use super::run_all;
-
-    #[test]
-    fn run_all_runs_each_item_once_and_returns_them_in_order() {
-        let items: Vec<u32> = (0..40).collect();
-        let ran = std::sync::Mutex::new(Vec::new());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(2)
-            .build()
-            .unwrap();
-        let out = pool.install(|| {
-            run_all(
-                &items,
-                |x| x % 3,
-                |i, x| {
-                    ran.lock().unwrap().push(*x);
-                    // each run has a pool of one thread
-                    (i as u32 * x, rayon::current_num_threads())
-                },
-            )
-        });
-        let squares: Vec<u32> = out.iter().map(|o| o.0).collect();
-        assert_eq!(squares, items.iter().map(|x| x * x).collect::<Vec<_>>());
-        assert!(out.iter().all(|o| o.1 == 1));
-        let mut ran = ran.into_inner().unwrap();
-        // the costliest (x % 3 == 2) are taken first, by two workers
-        assert!(ran[..2].iter().all(|x| x % 3 == 2), "{ran:?}");
-        ran.sort();
-        assert_eq!(ran, items);
     }
 }

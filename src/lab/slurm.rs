@@ -9,9 +9,9 @@
 //! plan's contents: a driver killed and started again finds the job it had submitted (still
 //! queued or running, it waits for it instead of submitting again) and the runs it finished.
 use super::executor::SlurmOptions;
-use super::task::{Plan, TASK_ERROR};
+use super::plan::{Plan, TASK_ERROR};
+use crate::error::{bail, Context, Result};
 use crate::protocol::progress::Progress;
-use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 

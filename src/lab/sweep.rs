@@ -7,12 +7,12 @@
 //! directory reuses every run whose key matches and that finished.
 use super::compare::at;
 use super::executor::Executor;
-use super::task::{Plan, SweepRun};
+use super::plan::{Plan, SweepRun};
 use crate::effects::Catalogue;
+use crate::error::{bail, Context, Result};
 use crate::protocol::progress::Progress;
 use crate::protocol::shear_test;
 use crate::scenario::{self, Scenario};
-use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 
 /// The file in a sweep run's folder that says what the run is.
@@ -214,7 +214,7 @@ pub fn run(
     let reused = points.iter().filter(|p| finished(&p.run).is_some()).count();
     let mut resubmitted = 0;
     let results = match executor {
-        Executor::Local => super::probe::run_all(
+        Executor::Local => super::pool::run_all(
             points,
             |_| 0,
             |_, p| {
@@ -368,7 +368,12 @@ pub fn write_csv(
         w.write_record(&row)?;
     }
     let path = dir.join("sweep.csv");
-    crate::output::write_atomic(&path, &w.into_inner().context("cannot write sweep.csv")?)?;
+    crate::output::write_atomic(
+        &path,
+        &w.into_inner()
+            .map_err(|e| e.into_error())
+            .context("cannot write sweep.csv")?,
+    )?;
     Ok(path)
 }
 

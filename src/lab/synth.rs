@@ -5,10 +5,10 @@
 //! noise on the stresses (r_u follows the noisy sigma'_v).
 use super::measured::{Metadata, Sample};
 use crate::effects::Catalogue;
+use crate::error::{bail, Context, Result};
 use crate::protocol::progress::Progress;
 use crate::protocol::shear_test;
 use crate::scenario::shear::ShearScenario;
-use anyhow::{bail, Context, Result};
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::path::Path;

@@ -5,7 +5,7 @@
 pub mod ms;
 pub mod vtk;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
@@ -80,9 +80,9 @@ impl CsvOut {
         let file = self
             .writer
             .into_inner()
-            .map_err(|e| anyhow::anyhow!("writing {}: {}", self.tmp.display(), e.error()))?
+            .map_err(|e| crate::input_error!("writing {}: {}", self.tmp.display(), e.error()))?
             .into_inner()
-            .map_err(|e| anyhow::anyhow!("writing {}: {}", self.tmp.display(), e.error()))?;
+            .map_err(|e| crate::input_error!("writing {}: {}", self.tmp.display(), e.error()))?;
         file.sync_all()?;
         std::fs::rename(&self.tmp, &self.path)
             .with_context(|| format!("cannot move {} into place", self.path.display()))

@@ -3,7 +3,7 @@
 use super::{num, CsvOut};
 use crate::engine::{Neighbours, World};
 use crate::measure::regions::{self, Bodies, Derived, MeasurementSphere, RegionSample};
-use anyhow::Result;
+use crate::Result;
 use std::path::Path;
 
 /// Columns of `ms.csv`; the first eleven are the contract's. Stresses in kPa (compression

@@ -3,7 +3,7 @@
 //! and a `.pvd` series so ParaView plays them in time. Legacy VTK is a few lines to write and
 //! every ParaView version reads it; no crate is needed for it.
 use crate::engine::World;
-use anyhow::Result;
+use crate::Result;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -3,13 +3,13 @@
 use super::consolidate::Consolidated;
 use super::consolidate::ConsolidatedSpecimen;
 use super::prepare::stages;
-use super::shear::ShearLoop;
+use super::shear_state::ShearLoop;
 use crate::device::{Device, Drive};
 use crate::engine::{Engine, Particles, World};
+use crate::error::{bail, Context, Result};
 use crate::output::write_atomic;
 use crate::scenario::shear::ShearScenario;
 use crate::Vec3;
-use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 /// Format version of checkpoint files; a file of another version is refused. Bump it with
@@ -208,7 +208,7 @@ impl ConsolidatedSpecimen {
         let bytes = std::fs::read(path)
             .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
         let damaged = |e: bincode::Error| {
-            anyhow::anyhow!(
+            crate::input_error!(
                 "{} is damaged or not a sheardem checkpoint ({e})",
                 path.display()
             )

@@ -6,11 +6,11 @@ use super::prepare::{self, ExpansionStats, Stages};
 use super::progress::Progress;
 use crate::device::{Device, Drive, Servo, ServoLaw};
 use crate::engine::{timestep, Engine, World};
+use crate::error::{bail, Result};
 use crate::measure::boundary;
 use crate::measure::quasi_static;
 use crate::output::{num, CsvOut};
 use crate::scenario::shear::ShearScenario;
-use anyhow::{bail, Result};
 use std::path::Path;
 use std::time::Instant;
 
@@ -92,7 +92,6 @@ fn servo(
     let top = device.top_cap;
     let mut rows = Vec::new();
     let mut notes = Vec::new();
-    let every = (c.max_steps_per_increment / c.output_rows.max(1)).max(1);
     // the increments with the preparation friction, then the working friction and mu_r at the
     // final stress: the shear stage starts from equilibrium with its own parameters
     for k in 1..=c.increments + 1 {
@@ -110,84 +109,116 @@ fn servo(
         device.bodies.bodies[top].drive[2] = Drive::Servo(
             Servo::new(target, 1.0, law, c.max_speed_m_s, kmin).with_dashpots(c.servo_dashpots),
         );
-        // reached when the mean force over a window of hold_steps is within tolerance (the
-        // instantaneous force fluctuates with every rearrangement)
-        let mut window = 0.0;
-        let mut done = false;
-        let mut n = 0;
-        // the step at which the cap first carried a tenth of the target over a hold window: an
-        // increment still far from its target at the end of its budget gets the budget again
-        // from there (the cap may have spent most of it following a packing still settling)
-        let mut reached: Option<u64> = None;
-        let mut limit = c.max_steps_per_increment;
-        loop {
-            engine
-                .step(world, &mut device.bodies)
-                .map_err(super::stopped("consolidation"))?;
-            n += 1;
-            let fz = device.bodies.bodies[top].force.z;
-            window += fz;
-            if n % c.hold_steps.max(1) == 0 {
-                let mean = window / c.hold_steps.max(1) as f64;
-                done = ((mean - target) / target).abs() < c.tolerance;
-                if reached.is_none() && mean >= 0.1 * target {
-                    reached = Some(n);
-                }
-                window = 0.0;
-            }
-            if n % every == 0 || done {
-                let h = boundary::height(world, device);
-                rows.push([
-                    world.time,
-                    fz / area / 1e3,
-                    h,
-                    area * h / st.solid - 1.0,
-                    k as f64,
-                ]);
-            }
-            if n % 256 == 0 {
-                let what = if last {
-                    format!("{:.0} kPa at the working friction", fz / area / 1e3)
-                } else {
-                    format!("{:.0} of {:.0} kPa", fz / area / 1e3, target / area / 1e3)
-                };
-                progress.update(
-                    "consolidate",
-                    &what,
-                    ((k - 1) as f64 + (n as f64 / c.max_steps_per_increment as f64).min(1.0))
-                        / (c.increments + 1) as f64,
-                    world.steps,
-                );
-            }
-            if done {
-                break;
-            }
-            if n >= limit {
-                let err = ((fz - target) / target).abs();
-                if err >= 10.0 * c.tolerance {
-                    if let Some(r) = reached.filter(|r| r + c.max_steps_per_increment > n) {
-                        limit = r + c.max_steps_per_increment;
-                        continue;
-                    }
-                    bail!(
-                        "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); \
-                         raise consolidation.max_steps_per_increment or consolidation.servo_gain",
-                        target / area / 1e3,
-                        n,
-                        fz / area / 1e3
-                    );
-                }
-                // close enough to go on; the summary says so
-                notes.push(format!(
-                    "consolidation increment {k} ended at {:.1} kPa for {:.1} kPa after {n} steps",
-                    fz / area / 1e3,
-                    target / area / 1e3,
-                ));
-                break;
-            }
-        }
+        let inc = Increment { k, last, target };
+        notes.extend(hold_increment(
+            st, world, device, engine, progress, inc, &mut rows,
+        )?);
     }
     Ok((rows, notes))
+}
+
+/// One load increment of the consolidation servo.
+#[derive(Debug, Clone, Copy)]
+struct Increment {
+    /// Its number, from 1; the last is the hold at the working friction.
+    k: usize,
+    /// Whether it is the hold at the working friction.
+    last: bool,
+    /// The cap force it loads to (N).
+    target: f64,
+}
+
+/// Step until the top cap's servo holds `inc.target`: the rows of consolidation.csv as it
+/// goes, and a note when it ends close to the target at its budget.
+fn hold_increment(
+    st: &Stages,
+    world: &mut World,
+    device: &mut Device,
+    engine: &mut Engine,
+    progress: &mut Progress,
+    inc: Increment,
+    rows: &mut Vec<[f64; 5]>,
+) -> Result<Option<String>> {
+    let c = &st.sc.consolidation;
+    let Increment { k, last, target } = inc;
+    let area = device.area_m2;
+    let top = device.top_cap;
+    let every = (c.max_steps_per_increment / c.output_rows.max(1)).max(1);
+    // reached when the mean force over a window of hold_steps is within tolerance (the
+    // instantaneous force fluctuates with every rearrangement)
+    let mut window = 0.0;
+    let mut done = false;
+    let mut n = 0;
+    // the step at which the cap first carried a tenth of the target over a hold window: an
+    // increment still far from its target at the end of its budget gets the budget again
+    // from there (the cap may have spent most of it following a packing still settling)
+    let mut reached: Option<u64> = None;
+    let mut limit = c.max_steps_per_increment;
+    loop {
+        engine
+            .step(world, &mut device.bodies)
+            .map_err(super::stopped("consolidation"))?;
+        n += 1;
+        let fz = device.bodies.bodies[top].force.z;
+        window += fz;
+        if n % c.hold_steps.max(1) == 0 {
+            let mean = window / c.hold_steps.max(1) as f64;
+            done = ((mean - target) / target).abs() < c.tolerance;
+            if reached.is_none() && mean >= 0.1 * target {
+                reached = Some(n);
+            }
+            window = 0.0;
+        }
+        if n % every == 0 || done {
+            let h = boundary::height(world, device);
+            rows.push([
+                world.time,
+                fz / area / 1e3,
+                h,
+                area * h / st.solid - 1.0,
+                k as f64,
+            ]);
+        }
+        if n % 256 == 0 {
+            let what = if last {
+                format!("{:.0} kPa at the working friction", fz / area / 1e3)
+            } else {
+                format!("{:.0} of {:.0} kPa", fz / area / 1e3, target / area / 1e3)
+            };
+            progress.update(
+                "consolidate",
+                &what,
+                ((k - 1) as f64 + (n as f64 / c.max_steps_per_increment as f64).min(1.0))
+                    / (c.increments + 1) as f64,
+                world.steps,
+            );
+        }
+        if done {
+            return Ok(None);
+        }
+        if n >= limit {
+            let err = ((fz - target) / target).abs();
+            if err >= 10.0 * c.tolerance {
+                if let Some(r) = reached.filter(|r| r + c.max_steps_per_increment > n) {
+                    limit = r + c.max_steps_per_increment;
+                    continue;
+                }
+                bail!(
+                    "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); \
+                     raise consolidation.max_steps_per_increment or consolidation.servo_gain",
+                    target / area / 1e3,
+                    n,
+                    fz / area / 1e3
+                );
+            }
+            // close enough to go on; the summary says so
+            return Ok(Some(format!(
+                "consolidation increment {k} ended at {:.1} kPa for {:.1} kPa after {n} steps",
+                fz / area / 1e3,
+                target / area / 1e3,
+            )));
+        }
+    }
 }
 
 /// A specimen at the end of consolidation, at equilibrium with the working friction: what

@@ -1,6 +1,6 @@
 //! Stress-controlled cyclic shear (seed 5.2): the bottom cap's servo towards +-CSR
 //! sigma'_v0, reversed at each peak, the cycles and their progress, liquefaction.
-use super::shear::{ShearLoop, ShearSetup};
+use super::shear_state::{ShearLoop, ShearSetup};
 use crate::device::{Device, Drive, Servo, ServoLaw};
 use crate::measure::boundary::Channels;
 use crate::scenario::shear::ShearSpec;

@@ -3,7 +3,7 @@ use crate::engine::energy::energy;
 use crate::engine::Engine;
 use crate::output::{num, write_atomic, CsvOut};
 use crate::scenario::free::FreeProblem;
-use anyhow::Result;
+use crate::Result;
 use serde_json::json;
 use std::path::Path;
 use std::time::Instant;

@@ -16,9 +16,10 @@ pub mod prepare;
 pub mod progress;
 pub mod shear;
 mod shear_files;
+mod shear_state;
 pub mod shear_test;
 
 /// The error of a stage whose step failed, naming the stage: every stage's steps go through it.
-pub(crate) fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> anyhow::Error {
-    move |e| anyhow::Error::new(e).context(format!("the {stage} stage stopped"))
+pub(crate) fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> crate::Error {
+    move |e| crate::Error::from(e).within(format!("the {stage} stage stopped"))
 }

@@ -12,11 +12,11 @@ use super::progress::Progress;
 use super::stopped;
 use crate::device::{Device, Drive};
 use crate::engine::{Engine, Particles, World};
+use crate::error::{bail, Result};
 use crate::scenario::common::vec3;
 use crate::scenario::shear::{Built, ShearScenario};
 use crate::specimen::{placement, solid_volume, Grain};
 use crate::Vec3;
-use anyhow::{bail, Result};
 use std::path::Path;
 
 /// How much lower than `preparation.initial_void_ratio` a packing's generation volume may be

@@ -1,12 +1,12 @@
 //! The files the shear stage writes as it goes (shear.csv, rings.csv, ms.csv, VTK snapshots),
 //! kept in step with the stage's checkpoints: a resumed stage reopens them where its
 //! checkpoint left them.
-use super::shear::ShearLoop;
+use super::shear_state::ShearLoop;
 use crate::measure::regions;
 use crate::output::ms::MsTables;
 use crate::output::CsvOut;
+use crate::Result;
 use crate::Vec3;
-use anyhow::Result;
 use std::path::Path;
 
 /// Columns of shear.csv.

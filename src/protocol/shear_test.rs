@@ -3,12 +3,13 @@
 //! with its outputs, `summary.json` and checkpoints ([`super::checkpoint`]).
 pub use super::consolidate::ConsolidatedSpecimen;
 use super::progress::Progress;
-use super::shear::{shear_stage, ShearLoop, ShearSaver};
+use super::shear::{shear_stage, ShearSaver};
 use super::shear_files::ShearFiles;
+use super::shear_state::ShearLoop;
 use crate::effects::{self, Effect};
+use crate::error::{Context, Result};
 use crate::output::write_atomic;
 use crate::scenario::shear::ShearScenario;
-use anyhow::{Context, Result};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -304,7 +305,7 @@ pub fn run(run: ShearRun, effects_list: Vec<Box<dyn Effect>>) -> Result<ShearSum
         None,
     )
     .map_err(|e| match &checkpoint {
-        Some((path, _)) if path.exists() => anyhow::anyhow!(
+        Some((path, _)) if path.exists() => crate::input_error!(
             "{e:#}\n  the consolidated specimen is kept in {}: change the shear settings and \
              run again with --resume to shear it without preparing it again",
             path.display()

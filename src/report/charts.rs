@@ -5,7 +5,7 @@ use super::plot::{Chart, Kind, Series};
 use super::{fails_for, measured_xy, ru_per_cycle, Inputs, Pick, Table};
 use crate::lab::compare::Comparison;
 use crate::lab::measured::{self, Measured};
-use anyhow::Result;
+use crate::Result;
 use std::path::Path;
 
 /// What the plots of one run are drawn from.

@@ -12,10 +12,10 @@ mod page;
 pub mod plot;
 pub mod sweep;
 
+use crate::error::{bail, Context, Result};
 use crate::lab::compare::{compare, Comparison};
 use crate::lab::measured::{self, Measured};
 use crate::output::write_atomic;
-use anyhow::{bail, Context, Result};
 use plot::{Chart, Extent};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
@@ -274,7 +274,7 @@ pub fn write(dir: &Path, measured_csv: Option<&Path>) -> Result<Vec<String>> {
     // a sweep's directory gets the sweep's page, not one of its runs'
     if dir.join("sweep.csv").is_file() {
         if measured_csv.is_some() {
-            anyhow::bail!(
+            crate::bail!(
                 "--measured: {} is a sweep, whose page compares its runs; give one run's folder ({}/run-NNN) to overlay measurements",
                 dir.display(),
                 dir.display()

@@ -1,7 +1,12 @@
 //! One chart as an SVG string, drawn with plotters' SVG backend (text is left to the viewer,
 //! so no font files are needed).
-use anyhow::{anyhow, Result};
+use crate::error::{input_error, Result};
 use plotters::prelude::*;
+
+/// A drawing backend's failure as the library's error.
+fn plot_error(e: impl std::fmt::Display) -> crate::Error {
+    crate::Error::Plot(e.to_string())
+}
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -163,7 +168,7 @@ impl Chart {
     pub fn svg(&self, size: (u32, u32)) -> Result<String> {
         let e = self
             .extent()
-            .ok_or_else(|| anyhow!("chart {} has no data", self.id))?;
+            .ok_or_else(|| input_error!("chart {} has no data", self.id))?;
         let pad = |(a, b): (f64, f64), bars: bool| {
             let w = if b > a { b - a } else { a.abs().max(1.0) };
             if bars {
@@ -178,14 +183,14 @@ impl Chart {
         let mut out = String::new();
         {
             let root = SVGBackend::with_string(&mut out, size).into_drawing_area();
-            root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+            root.fill(&WHITE).map_err(plot_error)?;
             let mut c = ChartBuilder::on(&root)
                 .caption(&self.title, ("sans-serif", 18))
                 .margin(12)
                 .x_label_area_size(42)
                 .y_label_area_size(62)
                 .build_cartesian_2d(xr.0..xr.1, yr.0..yr.1)
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(plot_error)?;
             let mut mesh = c.configure_mesh();
             mesh.x_desc(self.x_label.as_str())
                 .y_desc(self.y_label.as_str())
@@ -193,13 +198,13 @@ impl Chart {
             if bars {
                 mesh.disable_x_mesh().x_labels(0);
             }
-            mesh.draw().map_err(|e| anyhow!("{e}"))?;
+            mesh.draw().map_err(plot_error)?;
             for (a, b, _) in &self.shade {
                 c.draw_series(std::iter::once(Rectangle::new(
                     [(*a, yr.0), (*b, yr.1)],
                     RGBColor(255, 200, 0).mix(0.25).filled(),
                 )))
-                .map_err(|e| anyhow!("{e}"))?;
+                .map_err(plot_error)?;
             }
             for s in &self.series {
                 let col = colour(s.color);
@@ -208,25 +213,25 @@ impl Chart {
                 let anno = match s.kind {
                     Kind::Line => c
                         .draw_series(LineSeries::new(pts, style))
-                        .map_err(|e| anyhow!("{e}"))?,
+                        .map_err(plot_error)?,
                     Kind::Dashed => c
                         .draw_series(DashedLineSeries::new(pts, 6, 4, style))
-                        .map_err(|e| anyhow!("{e}"))?,
+                        .map_err(plot_error)?,
                     Kind::LineMarkers => {
                         c.draw_series(LineSeries::new(pts.clone(), style))
-                            .map_err(|e| anyhow!("{e}"))?;
+                            .map_err(plot_error)?;
                         c.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, col.filled())))
-                            .map_err(|e| anyhow!("{e}"))?
+                            .map_err(plot_error)?
                     }
                     Kind::Markers => c
                         .draw_series(pts.into_iter().map(|p| Circle::new(p, 3, col.filled())))
-                        .map_err(|e| anyhow!("{e}"))?,
+                        .map_err(plot_error)?,
                     Kind::Bars => {
                         let labels = s.labels.clone();
                         c.draw_series(pts.iter().map(|p| {
                             Rectangle::new([(p.0 - 0.35, 0.0), (p.0 + 0.35, p.1)], col.filled())
                         }))
-                        .map_err(|e| anyhow!("{e}"))?;
+                        .map_err(plot_error)?;
                         c.draw_series(pts.iter().enumerate().map(|(k, p)| {
                             Text::new(
                                 labels.get(k).cloned().unwrap_or_default(),
@@ -234,7 +239,7 @@ impl Chart {
                                 ("sans-serif", 12),
                             )
                         }))
-                        .map_err(|e| anyhow!("{e}"))?
+                        .map_err(plot_error)?
                     }
                 };
                 if s.kind != Kind::Bars {
@@ -249,9 +254,9 @@ impl Chart {
                     .border_style(BLACK.mix(0.3))
                     .position(self.legend_corner(xr, yr))
                     .draw()
-                    .map_err(|e| anyhow!("{e}"))?;
+                    .map_err(plot_error)?;
             }
-            root.present().map_err(|e| anyhow!("{e}"))?;
+            root.present().map_err(plot_error)?;
         }
         Ok(out)
     }

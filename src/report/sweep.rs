@@ -3,7 +3,7 @@
 use super::page::CSS;
 use super::plot::{Chart, Kind, Series};
 use super::{esc, Table};
-use anyhow::{Context, Result};
+use crate::error::{Context, Result};
 use std::fmt::Write as _;
 use std::path::Path;
 

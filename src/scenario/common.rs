@@ -1,6 +1,6 @@
 //! Sections shared by every scenario kind: materials and the contact law.
 use crate::engine::Interactions;
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use contact::{
     ContactModel, Dashpot, Hertz, LinearShear, LinearSpring, Material, Mindlin, MuRMix,
     NormalModel, RollingModel, RollingSpring, Spring, TangentialModel,

@@ -2,7 +2,7 @@
 use super::common::{material_index, vec3, ContactSpec, MaterialSpec, WallContact};
 use crate::engine::{timestep, BroadPhaseKind, Wall, WallSet, World};
 use crate::engine::{Particles, StepHook};
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use parry3d_f64::math::{Pose, Vector};
 use parry3d_f64::shape::SharedShape;
 use serde::Deserialize;

@@ -12,7 +12,7 @@ pub mod free;
 pub mod shear;
 mod shear_checks;
 
-use anyhow::{anyhow, bail, Context, Result};
+use crate::error::{bail, input_error, Context, Result};
 use std::path::Path;
 
 /// A parsed scenario of any kind.
@@ -34,7 +34,7 @@ pub fn load(path: &Path, overrides: &[String]) -> Result<Scenario> {
 /// validate it.
 pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> {
     let mut value: toml::Table =
-        toml::from_str(text).map_err(|e| anyhow!("{}: invalid TOML: {e}", path.display()))?;
+        toml::from_str(text).map_err(|e| input_error!("{}: invalid TOML: {e}", path.display()))?;
     for o in overrides {
         apply_override(&mut value, o).with_context(|| format!("--set {o}"))?;
     }
@@ -42,7 +42,7 @@ pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> 
         .get("kind")
         .and_then(|k| k.as_str())
         .ok_or_else(|| {
-            anyhow!(
+            input_error!(
                 "{}: missing top-level key `kind` (expected \"free\" or \"simple_shear\")",
                 path.display()
             )
@@ -52,7 +52,7 @@ pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> 
         "free" => {
             let s: free::FreeScenario = toml::Value::Table(value)
                 .try_into()
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                .map_err(|e| input_error!("{}: {e}", path.display()))?;
             s.validate()
                 .with_context(|| format!("{}", path.display()))?;
             Ok(Scenario::Free(Box::new(s)))
@@ -60,7 +60,7 @@ pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> 
         "simple_shear" => {
             let s: shear::ShearScenario = toml::Value::Table(value)
                 .try_into()
-                .map_err(|e| anyhow!("{}: {e}", path.display()))?;
+                .map_err(|e| input_error!("{}: {e}", path.display()))?;
             s.validate()
                 .with_context(|| format!("{}", path.display()))?;
             Ok(Scenario::Shear(Box::new(s)))
@@ -77,7 +77,7 @@ pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> 
 pub fn apply_override(root: &mut toml::Table, spec: &str) -> Result<()> {
     let (key, raw) = spec
         .split_once('=')
-        .ok_or_else(|| anyhow!("expected KEY=VALUE, for example shear.velocity_m_s=0.01"))?;
+        .ok_or_else(|| input_error!("expected KEY=VALUE, for example shear.velocity_m_s=0.01"))?;
     let key = key.trim();
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
         Ok(mut t) => t.remove("v").unwrap(),
@@ -108,10 +108,10 @@ pub fn apply_override(root: &mut toml::Table, spec: &str) -> Result<()> {
             toml::Value::Array(a) => {
                 let idx: usize = part
                     .parse()
-                    .map_err(|_| anyhow!("`{part}` in `{key}` must be an array index"))?;
+                    .map_err(|_| input_error!("`{part}` in `{key}` must be an array index"))?;
                 let len = a.len();
                 let slot = a.get_mut(idx).ok_or_else(|| {
-                    anyhow!("index {idx} in `{key}` is out of range (array has {len} entries)")
+                    input_error!("index {idx} in `{key}` is out of range (array has {len} entries)")
                 })?;
                 if last {
                     *slot = value;

@@ -4,8 +4,8 @@ use crate::device::shear_box::ShearBoxSpec;
 use crate::device::stacked_ring::{PartMaterials, StackedRingSpec};
 use crate::device::Device;
 use crate::engine::{timestep, BroadPhaseKind};
+use crate::error::{bail, Context, Result};
 use crate::specimen::SpecimenSpec;
-use anyhow::{bail, Context, Result};
 use contact::Material;
 use serde::Deserialize;
 

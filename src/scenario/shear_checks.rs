@@ -6,7 +6,7 @@ use super::shear::{
     CAP_FRICTION_RANGE, RING_FRICTION_RANGE,
 };
 use crate::engine::BroadPhaseKind;
-use anyhow::{bail, Result};
+use crate::error::{bail, Result};
 
 impl ShearScenario {
     /// Check every section; the first key out of its range is named.

@@ -6,7 +6,7 @@
 pub mod placement;
 pub mod tst;
 
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use serde::Deserialize;
@@ -172,6 +172,13 @@ impl SpecimenSpec {
         }
         let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
         grains.shuffle(&mut rng);
+        self.take_sample(&mut grains)?;
+        Ok(grains)
+    }
+
+    /// Keep the first grains of the shuffled table: `sample_mass_kg` of them or `sample`
+    /// spheres (a TST table's grains are more than one specimen).
+    fn take_sample(&self, grains: &mut Vec<Grain>) -> Result<()> {
         if let Some(m) = self.sample_mass_kg {
             if self.sample.is_some() {
                 bail!("specimen.sample and specimen.sample_mass_kg draw a specimen two ways; give one");
@@ -207,7 +214,7 @@ impl SpecimenSpec {
             }
             grains.truncate(n);
         }
-        Ok(grains)
+        Ok(())
     }
 }
 

@@ -1,8 +1,8 @@
 //! Random sequential placement of spheres at a fraction of their final radius, without
 //! overlap, inside the specimen region (seed protocol step 1).
 use super::Grain;
+use crate::error::{bail, Result};
 use crate::Vec3;
-use anyhow::{bail, Result};
 use rand::{Rng, SeedableRng};
 use std::collections::HashMap;
 

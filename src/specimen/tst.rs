@@ -7,8 +7,8 @@
 //! V = W_s / (G_s rho_w) (4.2) gives beta, and each sphere has D = d2 cbrt(beta AR) (4.3) and
 //! mu_r = multiplier (1 - S_A) (4.4).
 use super::Grain;
+use crate::error::{bail, Context, Result};
 use crate::table::Table;
-use anyhow::{bail, Context, Result};
 use std::path::Path;
 
 /// One row of a TST table.

@@ -4,8 +4,8 @@
 //! 3.75 %), rings.csv at the seed's strain levels, summary.json, and `run.json` with where
 //! the run came from.
 use super::Provenance;
+use crate::error::{bail, Context, Result};
 use crate::output::write_atomic;
-use anyhow::{bail, Context, Result};
 use std::collections::BTreeSet;
 use std::path::Path;
 
@@ -57,7 +57,7 @@ impl Csv {
                 w.write_record(r)?;
             }
         }
-        write_atomic(path, &w.into_inner()?)
+        write_atomic(path, &w.into_inner().map_err(|e| e.into_error())?)
     }
 }
 

@@ -3,7 +3,7 @@ use super::quantities::compute;
 use super::seed::{rows, SeedRow, Verdict};
 use super::{read_runs, RunData};
 use crate::output::write_atomic;
-use anyhow::Result;
+use crate::Result;
 use std::fmt::Write as _;
 use std::path::Path;
 

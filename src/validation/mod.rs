@@ -14,8 +14,8 @@ pub mod doc;
 pub mod quantities;
 pub mod seed;
 
+use crate::error::{Context, Result};
 use crate::report::Table;
-use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 

@@ -1,6 +1,6 @@
 //! The seed's numbers, from `seed.toml` (compiled into the program, so that the table a
 //! user regenerates is the one the repository states).
-use anyhow::{bail, Context, Result};
+use crate::error::{bail, Context, Result};
 use serde::Deserialize;
 
 /// One number of the seed and how it is judged.

@@ -1,0 +1,288 @@
+//! The code's shape, as ARCHITECTURE.md states it: imports run downward between the library's
+//! folders, no two files import each other (directly or round a loop), `anyhow` only at the
+//! command line, and no file longer than the page a reader can hold.
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The library's top-level modules from the bottom up, as ARCHITECTURE.md lists them.
+const LAYERS: &[&str] = &[
+    "error",
+    "table",
+    "shapes",
+    "engine",
+    "device",
+    "specimen",
+    "measure",
+    "output",
+    "scenario",
+    "effects",
+    "protocol",
+    "lab",
+    "report",
+    "validation",
+    "bench",
+];
+
+/// Files longer than this are split (the architecture's "no file above ~600 lines").
+const MAX_LINES: usize = 600;
+
+fn sources() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(dir).expect("src/ is readable") {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(&Path::new(env!("CARGO_MANIFEST_DIR")).join("src"), &mut out);
+    out.sort();
+    assert!(out.len() > 50, "only {} files under src/", out.len());
+    out
+}
+
+/// A file's module path (`protocol::shear`, `lab` for lab/mod.rs) from src/.
+fn module_of(path: &Path) -> Vec<String> {
+    let rel = path
+        .strip_prefix(Path::new(env!("CARGO_MANIFEST_DIR")).join("src"))
+        .unwrap();
+    let mut parts: Vec<String> = rel
+        .with_extension("")
+        .iter()
+        .map(|c| c.to_string_lossy().into_owned())
+        .collect();
+    if parts.last().is_some_and(|p| p == "mod") {
+        parts.pop();
+    }
+    parts
+}
+
+/// The code of a file outside its unit tests and comments.
+fn code_of(text: &str) -> String {
+    let body = match text.find("#[cfg(test)]") {
+        Some(k) => &text[..k],
+        None => text,
+    };
+    body.lines()
+        .filter(|l| !l.trim_start().starts_with("//"))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+/// Every `prefix::a::b` path in `code`, as its segments after the prefix.
+fn paths_after(code: &str, prefix: &str) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut rest = code;
+    while let Some(k) = rest.find(prefix) {
+        let before = rest[..k].chars().last();
+        rest = &rest[k + prefix.len()..];
+        if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
+            continue;
+        }
+        let mut segs = Vec::new();
+        let mut s = rest;
+        loop {
+            let name: String = s
+                .chars()
+                .take_while(|c| c.is_alphanumeric() || *c == '_')
+                .collect();
+            if name.is_empty() {
+                break;
+            }
+            s = &s[name.len()..];
+            segs.push(name);
+            match s.strip_prefix("::") {
+                Some(t) => s = t,
+                None => break,
+            }
+        }
+        out.push(segs);
+    }
+    out
+}
+
+/// Which files each file imports (`crate::` and `super::` paths resolved to files).
+fn file_graph() -> BTreeMap<String, BTreeSet<String>> {
+    let files: Vec<(Vec<String>, String)> = sources()
+        .iter()
+        .map(|p| (module_of(p), code_of(&std::fs::read_to_string(p).unwrap())))
+        .collect();
+    let known: BTreeSet<Vec<String>> = files.iter().map(|f| f.0.clone()).collect();
+    // the longest prefix of `segs` that is a file's module
+    let resolve = |mut segs: Vec<String>| -> Option<Vec<String>> {
+        while !segs.is_empty() {
+            if known.contains(&segs) {
+                return Some(segs);
+            }
+            segs.pop();
+        }
+        None
+    };
+    let mut graph = BTreeMap::new();
+    for (module, code) in &files {
+        let mut deps = BTreeSet::new();
+        for segs in paths_after(code, "crate::") {
+            deps.extend(resolve(segs));
+        }
+        for segs in paths_after(code, "super::") {
+            let mut full = module[..module.len().saturating_sub(1)].to_vec();
+            full.extend(segs);
+            deps.extend(resolve(full));
+        }
+        deps.remove(module);
+        graph.insert(
+            module.join("::"),
+            deps.into_iter().map(|d| d.join("::")).collect(),
+        );
+    }
+    graph
+}
+
+/// The imports in `graph` from a layer to one above it.
+fn upward_imports(graph: &BTreeMap<String, BTreeSet<String>>) -> Vec<String> {
+    let rank = |m: &str| LAYERS.iter().position(|l| *l == m);
+    let mut upward = Vec::new();
+    for (file, deps) in graph {
+        let Some(me) = rank(file.split("::").next().unwrap()) else {
+            continue;
+        };
+        for d in deps {
+            if rank(d.split("::").next().unwrap()).is_some_and(|r| r > me) {
+                upward.push(format!("{file} imports {d}"));
+            }
+        }
+    }
+    upward
+}
+
+#[test]
+fn imports_run_down_the_layers() {
+    let graph = file_graph();
+    let upward = upward_imports(&graph);
+    println!("{} files in {} layers", graph.len(), LAYERS.len());
+    assert!(upward.is_empty(), "imports running upward: {upward:#?}");
+}
+
+/// A loop of imports in `graph`, as the files round it (the first repeated at the end).
+fn find_loop(graph: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        n: &str,
+        graph: &BTreeMap<String, BTreeSet<String>>,
+        state: &mut BTreeMap<String, u8>,
+        stack: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(n.to_string(), 1);
+        stack.push(n.to_string());
+        for d in graph.get(n).into_iter().flatten() {
+            match state.get(d.as_str()) {
+                Some(1) => {
+                    let k = stack.iter().position(|s| s == d).unwrap();
+                    let mut cycle = stack[k..].to_vec();
+                    cycle.push(d.clone());
+                    return Some(cycle);
+                }
+                Some(_) => {}
+                None => {
+                    if let Some(c) = visit(d, graph, state, stack) {
+                        return Some(c);
+                    }
+                }
+            }
+        }
+        stack.pop();
+        state.insert(n.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in graph.keys() {
+        if !state.contains_key(n.as_str()) {
+            if let Some(c) = visit(n, graph, &mut state, &mut Vec::new()) {
+                return Some(c);
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn no_files_import_each_other() {
+    let graph = file_graph();
+    if let Some(c) = find_loop(&graph) {
+        panic!("files importing each other: {}", c.join(" -> "));
+    }
+    println!("{} files, no import loop", graph.len());
+}
+
+#[test]
+fn anyhow_only_at_the_command_line() {
+    let mut found = Vec::new();
+    for p in sources() {
+        let m = module_of(&p);
+        if m == ["main"] || m.first().is_some_and(|s| s == "commands") {
+            continue;
+        }
+        if code_of(&std::fs::read_to_string(&p).unwrap()).contains("anyhow") {
+            found.push(m.join("::"));
+        }
+    }
+    assert!(found.is_empty(), "library files using anyhow: {found:?}");
+}
+
+#[test]
+fn no_file_is_longer_than_a_reader_can_hold() {
+    let mut long = Vec::new();
+    for p in sources() {
+        let n = std::fs::read_to_string(&p).unwrap().lines().count();
+        if n > MAX_LINES {
+            long.push(format!("{} has {n} lines", module_of(&p).join("::")));
+        }
+    }
+    assert!(long.is_empty(), "files above {MAX_LINES} lines: {long:?}");
+}
+
+#[test]
+fn the_checker_finds_a_loop_an_upward_import_and_skips_comments_and_tests() {
+    let code = code_of(
+        "use super::shear::ShearLoop;\n// use crate::lab::x;\nfn f() { crate::engine::step(); }\n#[cfg(test)]\nuse crate::report;",
+    );
+    assert_eq!(
+        paths_after(&code, "super::"),
+        vec![vec!["shear".to_string(), "ShearLoop".to_string()]]
+    );
+    assert_eq!(
+        paths_after(&code, "crate::"),
+        vec![vec!["engine".to_string(), "step".to_string()]]
+    );
+    assert!(paths_after("my_crate::x", "crate::").is_empty());
+    let graph = |edges: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in edges {
+            g.entry(a.to_string()).or_default().insert(b.to_string());
+            g.entry(b.to_string()).or_default();
+        }
+        g
+    };
+    let looped = graph(&[
+        ("lab::a", "lab::b"),
+        ("lab::b", "lab::c"),
+        ("lab::c", "lab::a"),
+    ]);
+    assert_eq!(
+        find_loop(&looped).unwrap(),
+        ["lab::a", "lab::b", "lab::c", "lab::a"]
+    );
+    assert_eq!(
+        find_loop(&graph(&[("lab::a", "lab::b"), ("lab::a", "engine")])),
+        None
+    );
+    assert_eq!(
+        upward_imports(&graph(&[
+            ("engine::force", "device::body"),
+            ("device", "engine")
+        ])),
+        ["engine::force imports device::body"]
+    );
+}

@@ -43,6 +43,16 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
             "simulation.checkpoint_interval_s = 0 must be a positive number of seconds",
         ),
         (
+            "free-only-key.toml",
+            good.replace("dt_s = 1e-06", "dt_s = 1e-06\nend_time_s = 1.0"),
+            "simulation.end_time_s belongs to a kind = \"free\" scenario, not to kind = \"simple_shear\"",
+        ),
+        (
+            "free-only-damping.toml",
+            good.replace("dt_s = 1e-06", "dt_s = 1e-06\nlocal_damping = 0.1"),
+            "preparation.local_damping",
+        ),
+        (
             "guard-speed.toml",
             good.replace("dt_s = 1e-06", "dt_s = 1e-06\nmax_speed_m_s = -1.0"),
             "simulation.max_speed_m_s = -1 must be a positive speed",

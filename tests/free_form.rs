@@ -273,6 +273,19 @@ fn bad_input_is_refused_with_the_culprit_named() {
             "{name} left output behind"
         );
     }
+    // a simple-shear key in a free-form problem
+    let out = t.path().join("out-shear-key");
+    expect_error(
+        &[
+            "run",
+            "scenarios/verification/hertz-impact.toml",
+            "--out",
+            out.to_str().unwrap(),
+            "--set",
+            "simulation.density_scaling=10",
+        ],
+        "simulation.density_scaling belongs to a kind = \"simple_shear\" scenario, not to kind = \"free\"",
+    );
     // --set with an unknown key
     let out = t.path().join("out-set");
     expect_error(

@@ -33,15 +33,3 @@ pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interact
     }
     dt
 }
-
-/// Refuse a timestep above `safety` x `critical`, naming both numbers.
-pub fn check(dt: f64, safety: f64, critical: f64) -> crate::Result<()> {
-    if dt > safety * critical {
-        crate::bail!(
-            "simulation.dt_s = {dt:.4e} s exceeds the stable limit {:.4e} s ({safety} x the critical timestep \
-             {critical:.4e} s); lower dt_s or, knowingly, raise simulation.dt_safety",
-            safety * critical
-        );
-    }
-    Ok(())
-}

@@ -345,8 +345,7 @@ pub(crate) fn consolidate_stages(
         }
         let critical =
             timestep::critical_timestep(&w.particles, &st.built.materials, &w.interactions);
-        let s = &sc.simulation;
-        timestep::check(s.dt_s, s.dt_safety, critical)?;
+        sc.simulation.check_timestep(critical)?;
     }
 
     // preparation and consolidation, with void-ratio targeting

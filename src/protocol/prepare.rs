@@ -13,8 +13,8 @@ use super::stopped;
 use crate::device::{Device, Drive};
 use crate::engine::{Engine, Particles, World};
 use crate::error::{bail, Result};
-use crate::scenario::common::vec3;
 use crate::scenario::shear::{Built, ShearScenario};
+use crate::scenario::simulation::Kind;
 use crate::specimen::{placement, solid_volume, Grain};
 use crate::Vec3;
 use std::path::Path;
@@ -146,15 +146,9 @@ fn start_height(sc: &ShearScenario, dev: &Device, solid: f64) -> Result<(f64, Op
     )
 }
 
-/// Verlet skin: the scenario's, or a twentieth of the mean radius (polydisperse gravel needs
-/// the mean, not the smallest radius). The skin never changes a result (a slot apart adds
-/// nothing to any sum), only the time: a thinner one leaves fewer slots apart to test each
-/// step and rebuilds the lists more often. Measured on the quick twins (2 threads, whole
-/// runs, same bytes written): a quarter of the mean radius 85.7 s and 61.1 s (gravel
-/// mono 100 kPa), a twentieth 76.3 s and 58.6 s.
+/// Verlet skin ([`SimulationSpec::skin`](crate::scenario::simulation::SimulationSpec::skin)).
 pub(crate) fn skin(sc: &ShearScenario, grains: &[Grain]) -> f64 {
-    let mean = grains.iter().map(|g| g.radius).sum::<f64>() / grains.len().max(1) as f64;
-    sc.simulation.skin_m.unwrap_or(0.05 * mean)
+    sc.simulation.skin(grains.iter().map(|g| g.radius))
 }
 
 impl Stages {
@@ -196,7 +190,7 @@ impl Stages {
         walls.get_mut(top).translate(Vec3::new(0.0, 0.0, -drop));
         let mut p = Particles::default();
         let m = &self.built.materials[self.built.particle_material as usize];
-        let scale = self.sc.simulation.density_scaling;
+        let scale = self.sc.simulation.density_scaling();
         for (g, x) in self.grains.iter().zip(&self.positions) {
             let i = p.push(
                 *x,
@@ -326,8 +320,7 @@ pub(crate) fn settle(
         *m = pr.mu_r.unwrap_or(g.mu_r);
     }
     // with density scaling the inertia grows but the weight must not
-    world.gravity = vec3(sc.simulation.gravity_m_s2, "simulation.gravity_m_s2")?
-        / sc.simulation.density_scaling;
+    world.gravity = sc.simulation.gravity(Kind::Shear) / sc.simulation.density_scaling();
     for n in 0..pr.settle_steps {
         engine
             .step(world, &mut device.bodies)

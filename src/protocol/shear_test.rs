@@ -189,7 +189,7 @@ fn shear_with(
         specimen,
         path,
         fingerprint,
-        interval: std::time::Duration::from_secs_f64(sc.simulation.checkpoint_interval_s),
+        interval: std::time::Duration::from_secs_f64(sc.simulation.checkpoint_interval_s()),
     });
     let shear = shear_stage(
         st,
@@ -228,7 +228,7 @@ fn shear_with(
         warnings,
         coordination_consolidated: specimen.coordination,
         effects: shear.effects.clone(),
-        density_scaling: sc.simulation.density_scaling,
+        density_scaling: sc.simulation.density_scaling(),
         seed: specimen.seed,
         neighbour_builds: r.engine.neighbours.builds,
         resumed_at_step,

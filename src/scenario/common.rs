@@ -288,26 +288,3 @@ pub fn vec3(v: [f64; 3], what: &str) -> Result<crate::Vec3> {
         bail!("{what} = {v:?} has a non-finite component")
     }
 }
-
-/// Default of `simulation.max_overlap_fraction`.
-pub fn guard_overlap() -> f64 {
-    crate::engine::Guard::default().max_overlap_fraction
-}
-/// Default of `simulation.max_speed_m_s`.
-pub fn guard_speed() -> f64 {
-    crate::engine::Guard::default().max_speed_m_s
-}
-
-/// The runaway guard of `simulation.max_overlap_fraction` and `simulation.max_speed_m_s`.
-pub fn guard(max_overlap_fraction: f64, max_speed_m_s: f64) -> Result<crate::engine::Guard> {
-    if !(max_overlap_fraction > 0.0 && max_overlap_fraction <= 1.0) {
-        bail!("simulation.max_overlap_fraction = {max_overlap_fraction} must be in (0, 1]");
-    }
-    if !(max_speed_m_s > 0.0) {
-        bail!("simulation.max_speed_m_s = {max_speed_m_s} must be a positive speed (m/s)");
-    }
-    Ok(crate::engine::Guard {
-        max_overlap_fraction,
-        max_speed_m_s,
-    })
-}

@@ -1,5 +1,6 @@
 //! The free-form scenario kind: explicit spheres and planar walls, for verification problems.
 use super::common::{material_index, vec3, ContactSpec, MaterialSpec, WallContact};
+use super::simulation::{Kind, SimulationSpec};
 use crate::engine::{timestep, BroadPhaseKind, Wall, WallSet, World};
 use crate::engine::{Particles, StepHook};
 use crate::error::{bail, Context, Result};
@@ -29,45 +30,6 @@ pub struct FreeScenario {
     /// Planar walls.
     #[serde(default)]
     pub walls: Vec<PlaneSpec>,
-}
-
-/// `[simulation]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct SimulationSpec {
-    /// Timestep (s).
-    pub dt_s: f64,
-    /// Simulated duration (s).
-    pub end_time_s: f64,
-    /// Interval between output rows (s).
-    pub output_interval_s: f64,
-    /// Gravity vector (m/s^2); default none.
-    #[serde(default)]
-    pub gravity_m_s2: [f64; 3],
-    /// Largest allowed fraction of the critical timestep.
-    #[serde(default = "default_safety")]
-    pub dt_safety: f64,
-    /// Verlet skin (m); default 0.1 times the smallest diameter.
-    pub skin_m: Option<f64>,
-    /// `parry` or `cells`.
-    #[serde(default = "default_bp")]
-    pub broadphase: String,
-    /// PFC local damping coefficient.
-    #[serde(default)]
-    pub local_damping: f64,
-    /// Runaway guard: largest overlap as a fraction of the smaller radius.
-    #[serde(default = "super::common::guard_overlap")]
-    pub max_overlap_fraction: f64,
-    /// Runaway guard: largest particle speed (m/s).
-    #[serde(default = "super::common::guard_speed")]
-    pub max_speed_m_s: f64,
-}
-
-fn default_safety() -> f64 {
-    timestep::DEFAULT_SAFETY
-}
-fn default_bp() -> String {
-    "parry".into()
 }
 
 /// `[[spheres]]`.
@@ -127,31 +89,7 @@ pub struct FreeProblem {
 impl FreeScenario {
     /// Check values that the types cannot.
     pub fn validate(&self) -> Result<()> {
-        let s = &self.simulation;
-        for (k, v) in [
-            ("dt_s", s.dt_s),
-            ("end_time_s", s.end_time_s),
-            ("output_interval_s", s.output_interval_s),
-        ] {
-            if !(v > 0.0) || !v.is_finite() {
-                bail!("simulation.{k} = {v} must be a positive number of seconds");
-            }
-        }
-        if !(s.dt_safety > 0.0 && s.dt_safety <= 1.0) {
-            bail!("simulation.dt_safety = {} must be in (0, 1]", s.dt_safety);
-        }
-        if BroadPhaseKind::parse(&s.broadphase).is_none() {
-            bail!(
-                "simulation.broadphase = \"{}\" is unknown (expected \"parry\" or \"cells\")",
-                s.broadphase
-            );
-        }
-        if !(0.0..1.0).contains(&s.local_damping) {
-            bail!(
-                "simulation.local_damping = {} must be in [0, 1)",
-                s.local_damping
-            );
-        }
+        self.simulation.validate(Kind::Free)?;
         if self.materials.is_empty() {
             bail!("no [[materials]] given");
         }
@@ -224,36 +162,30 @@ impl FreeScenario {
             .interactions(&materials, &wall_contacts)
             .context("in [contact] or [[walls]]")?;
         let s = &self.simulation;
-        let critical = timestep::critical_timestep(&particles, &materials, &interactions);
-        timestep::check(s.dt_s, s.dt_safety, critical)?;
-        let rmin = particles
-            .radius
-            .iter()
-            .copied()
-            .fold(f64::INFINITY, f64::min);
-        let skin = s
-            .skin_m
-            .unwrap_or(if rmin.is_finite() { 0.2 * rmin } else { 1e-3 });
-        if !(skin > 0.0) {
-            bail!("simulation.skin_m = {skin} must be positive");
-        }
+        s.check_timestep(timestep::critical_timestep(
+            &particles,
+            &materials,
+            &interactions,
+        ))?;
+        let skin = s.skin(particles.radius.iter().copied());
         Ok(FreeProblem {
             world: World {
                 particles,
                 walls,
                 interactions,
-                gravity: vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?,
+                gravity: s.gravity(Kind::Free),
                 dt: s.dt_s,
                 time: 0.0,
                 steps: 0,
-                local_damping: s.local_damping,
+                local_damping: s.local_damping.unwrap_or(0.0),
                 glue_velocity: Vec::new(),
             },
-            broadphase: BroadPhaseKind::parse(&s.broadphase).unwrap(),
+            broadphase: s.broadphase_kind(),
             skin,
-            guard: super::common::guard(s.max_overlap_fraction, s.max_speed_m_s)?,
-            end_time: s.end_time_s,
-            output_interval: s.output_interval_s,
+            guard: s.guard()?,
+            // both required by `validate`
+            end_time: s.end_time_s.unwrap_or(0.0),
+            output_interval: s.output_interval_s.unwrap_or(0.0),
         })
     }
 }

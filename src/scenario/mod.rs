@@ -11,6 +11,7 @@ pub mod common;
 pub mod free;
 pub mod shear;
 mod shear_checks;
+pub mod simulation;
 
 use crate::error::{bail, input_error, Context, Result};
 use std::path::Path;

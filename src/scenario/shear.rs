@@ -1,9 +1,10 @@
 //! The simple-shear scenario kind (`kind = "simple_shear"`): specimen, device, protocol.
 use super::common::{material_index, ContactSpec, MaterialSpec, WallContact};
+use super::simulation::SimulationSpec;
 use crate::device::shear_box::ShearBoxSpec;
 use crate::device::stacked_ring::{PartMaterials, StackedRingSpec};
 use crate::device::Device;
-use crate::engine::{timestep, BroadPhaseKind};
+use crate::engine::BroadPhaseKind;
 use crate::error::{bail, Context, Result};
 use crate::specimen::SpecimenSpec;
 use contact::Material;
@@ -22,7 +23,7 @@ pub struct ShearScenario {
     #[serde(default = "one")]
     pub seed: u64,
     /// Numerics.
-    pub simulation: NumericsSpec,
+    pub simulation: SimulationSpec,
     /// Materials.
     pub materials: Vec<MaterialSpec>,
     /// Specimen.
@@ -49,50 +50,6 @@ pub struct ShearScenario {
 
 fn one() -> u64 {
     1
-}
-
-/// `[simulation]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct NumericsSpec {
-    /// Timestep (s).
-    pub dt_s: f64,
-    /// Largest allowed fraction of the critical timestep.
-    #[serde(default = "safety")]
-    pub dt_safety: f64,
-    /// Verlet skin (m); default a twentieth of the mean radius.
-    pub skin_m: Option<f64>,
-    /// `parry` or `cells`.
-    #[serde(default = "bp")]
-    pub broadphase: String,
-    /// Gravity (m/s^2).
-    #[serde(default = "gravity")]
-    pub gravity_m_s2: [f64; 3],
-    /// Mass scaling factor for all stages (1 = none); the inertial number is reported.
-    #[serde(default = "unit")]
-    pub density_scaling: f64,
-    /// Wall-clock seconds between checkpoints of the shear stage (`checkpoints/shear.ckpt`).
-    #[serde(default = "checkpoint_interval")]
-    pub checkpoint_interval_s: f64,
-    /// Runaway guard: largest overlap as a fraction of the smaller radius.
-    #[serde(default = "super::common::guard_overlap")]
-    pub max_overlap_fraction: f64,
-    /// Runaway guard: largest particle speed (m/s).
-    #[serde(default = "super::common::guard_speed")]
-    pub max_speed_m_s: f64,
-}
-
-fn checkpoint_interval() -> f64 {
-    300.0
-}
-fn safety() -> f64 {
-    timestep::DEFAULT_SAFETY
-}
-fn bp() -> String {
-    "parry".into()
-}
-fn gravity() -> [f64; 3] {
-    [0.0, 0.0, -9.81]
 }
 fn unit() -> f64 {
     1.0
@@ -448,7 +405,7 @@ impl ShearScenario {
         let mut sim = self.simulation.clone();
         sim.max_overlap_fraction = 0.0;
         sim.max_speed_m_s = 0.0;
-        sim.checkpoint_interval_s = 0.0;
+        sim.checkpoint_interval_s = None;
         format!(
             "seed {seed}\n{sim:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}\n{:?}",
             self.materials,
@@ -463,10 +420,7 @@ impl ShearScenario {
 
     /// The runaway guard of `[simulation]`.
     pub fn guard(&self) -> Result<crate::engine::Guard> {
-        super::common::guard(
-            self.simulation.max_overlap_fraction,
-            self.simulation.max_speed_m_s,
-        )
+        self.simulation.guard()
     }
 
     /// Materials, device and broad phase.
@@ -512,7 +466,7 @@ impl ShearScenario {
             materials,
             particle_material,
             device,
-            broadphase: BroadPhaseKind::parse(&self.simulation.broadphase).unwrap(),
+            broadphase: self.simulation.broadphase_kind(),
         })
     }
 

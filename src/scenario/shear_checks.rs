@@ -1,18 +1,16 @@
 //! Every key of a simple-shear scenario checked once, a section at a time, before anything
 //! runs; the contact laws are checked by building them, as the run will.
-use super::common::vec3;
 use super::shear::{
-    ConsolidationSpec, MeasurementSpec, NumericsSpec, PreparationSpec, ShearScenario, ShearSpec,
+    ConsolidationSpec, MeasurementSpec, PreparationSpec, ShearScenario, ShearSpec,
     CAP_FRICTION_RANGE, RING_FRICTION_RANGE,
 };
-use crate::engine::BroadPhaseKind;
+use super::simulation::Kind;
 use crate::error::{bail, Result};
 
 impl ShearScenario {
     /// Check every section; the first key out of its range is named.
     pub fn validate(&self) -> Result<()> {
-        self.simulation.validate()?;
-        self.guard()?;
+        self.simulation.validate(Kind::Shear)?;
         self.measurement.validate()?;
         self.preparation.validate()?;
         // the guard's own limits first: the expansion's gate is compared with its speed
@@ -46,41 +44,6 @@ impl ShearScenario {
             .map(|m| m.material())
             .collect::<Result<Vec<_>>>()?;
         self.contact.interactions(&materials, &[])?;
-        Ok(())
-    }
-}
-
-impl NumericsSpec {
-    fn validate(&self) -> Result<()> {
-        let s = self;
-        if !(s.dt_s > 0.0) || !s.dt_s.is_finite() {
-            bail!(
-                "simulation.dt_s = {} must be a positive number of seconds",
-                s.dt_s
-            );
-        }
-        if !(s.dt_safety > 0.0 && s.dt_safety <= 1.0) {
-            bail!("simulation.dt_safety = {} must be in (0, 1]", s.dt_safety);
-        }
-        if BroadPhaseKind::parse(&s.broadphase).is_none() {
-            bail!(
-                "simulation.broadphase = \"{}\" is unknown (expected parry or cells)",
-                s.broadphase
-            );
-        }
-        if !(s.density_scaling >= 1.0) {
-            bail!(
-                "simulation.density_scaling = {} must be >= 1",
-                s.density_scaling
-            );
-        }
-        vec3(s.gravity_m_s2, "simulation.gravity_m_s2")?;
-        if !(s.checkpoint_interval_s > 0.0 && s.checkpoint_interval_s.is_finite()) {
-            bail!(
-                "simulation.checkpoint_interval_s = {} must be a positive number of seconds",
-                s.checkpoint_interval_s
-            );
-        }
         Ok(())
     }
 }

@@ -23,6 +23,7 @@
 #![warn(missing_docs)]
 
 pub mod body;
+mod choice;
 mod damping;
 mod error;
 mod kinematics;
@@ -33,6 +34,7 @@ mod rolling;
 pub mod stability;
 mod tangential;
 
+pub use choice::{NormalChoice, RollingChoice, TangentialChoice};
 pub use damping::{Dashpot, Spring};
 pub use error::ParamError;
 pub use kinematics::{Kinematics, Vec3};

@@ -210,7 +210,7 @@ impl Effect for RollingResistance {
         "rolling_resistance"
     }
     fn configure(&self, s: &mut ShearScenario) -> Result<()> {
-        s.contact.rolling = "rrlinear".into();
+        s.contact.rolling = contact::RollingChoice::RrLinear.name().into();
         s.specimen.mu_r = Some(self.mu_r);
         Ok(())
     }
@@ -229,7 +229,7 @@ impl Effect for ShapeRollingResistance {
                 "effects.shape_rolling_resistance needs a TST specimen (specimen.type = \"tst\")"
             );
         }
-        s.contact.rolling = "rrlinear".into();
+        s.contact.rolling = contact::RollingChoice::RrLinear.name().into();
         s.specimen.mu_r = None;
         s.specimen.mu_r_multiplier = self.multiplier;
         Ok(())

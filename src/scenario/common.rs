@@ -3,7 +3,8 @@ use crate::engine::Interactions;
 use crate::error::{bail, Context, Result};
 use contact::{
     ContactModel, Dashpot, Hertz, LinearShear, LinearSpring, Material, Mindlin, MuRMix,
-    NormalModel, RollingModel, RollingSpring, Spring, TangentialModel,
+    NormalChoice, NormalModel, RollingChoice, RollingModel, RollingSpring, Spring,
+    TangentialChoice, TangentialModel,
 };
 use serde::Deserialize;
 
@@ -78,10 +79,10 @@ pub struct ContactSpec {
 }
 
 fn default_normal() -> String {
-    "hertz".into()
+    NormalChoice::Hertz.name().into()
 }
 fn default_rolling() -> String {
-    "none".into()
+    RollingChoice::None.name().into()
 }
 fn default_mix() -> String {
     "mean".into()
@@ -123,10 +124,9 @@ impl ContactSpec {
     /// The dashpot of every contact. A restitution is met exactly for the normal law and the
     /// clamp setting in force (`Dashpot::ratio_for_restitution`).
     fn dashpot(&self) -> Result<Dashpot> {
-        let spring = if self.normal == "linear" {
-            Spring::Linear
-        } else {
-            Spring::Hertz
+        let spring = match self.normal_choice()? {
+            NormalChoice::Linear => Spring::Linear,
+            NormalChoice::Hertz => Spring::Hertz,
         };
         match (
             self.restitution,
@@ -146,6 +146,41 @@ impl ContactSpec {
         }
     }
 
+    /// The normal law named by `contact.normal`.
+    pub fn normal_choice(&self) -> Result<NormalChoice> {
+        NormalChoice::parse(&self.normal).with_context(|| {
+            format!(
+                "contact.normal = \"{}\" is unknown (expected {})",
+                self.normal,
+                NormalChoice::names()
+            )
+        })
+    }
+
+    /// The tangential law named by `contact.tangential`, or the one that goes with `normal`.
+    pub fn tangential_choice(&self, normal: NormalChoice) -> Result<TangentialChoice> {
+        match &self.tangential {
+            None => Ok(normal.default_tangential()),
+            Some(t) => TangentialChoice::parse(t).with_context(|| {
+                format!(
+                    "contact.tangential = \"{t}\" is unknown (expected {})",
+                    TangentialChoice::names()
+                )
+            }),
+        }
+    }
+
+    /// The rolling law named by `contact.rolling`.
+    pub fn rolling_choice(&self) -> Result<RollingChoice> {
+        RollingChoice::parse(&self.rolling).with_context(|| {
+            format!(
+                "contact.rolling = \"{}\" is unknown (expected {})",
+                self.rolling,
+                RollingChoice::names()
+            )
+        })
+    }
+
     fn model(
         &self,
         a: &Material,
@@ -157,13 +192,8 @@ impl ContactSpec {
         if !(mu >= 0.0) || !mu.is_finite() {
             bail!("friction = {mu} is invalid (expected a coefficient >= 0)");
         }
-        let hertz = match self.normal.as_str() {
-            "hertz" => true,
-            "linear" => false,
-            other => {
-                bail!("contact.normal = \"{other}\" is unknown (expected \"hertz\" or \"linear\")")
-            }
-        };
+        let normal_law = self.normal_choice()?;
+        let hertz = normal_law == NormalChoice::Hertz;
         let (kn, ks) = if hertz {
             (None, None)
         } else {
@@ -188,29 +218,19 @@ impl ContactSpec {
             None => NormalModel::Hertz(Hertz::between(a, b)),
             Some(k) => NormalModel::Linear(LinearSpring::new(k).context("contact.k_n_n_m")?),
         };
-        let tangential = match self.tangential.as_deref().unwrap_or(if hertz {
-            "mindlin"
-        } else {
-            "linear"
-        }) {
-            "mindlin" => TangentialModel::Mindlin(Mindlin::between(a, b, mu)?),
-            "linear" => {
+        let tangential = match self.tangential_choice(normal_law)? {
+            TangentialChoice::Mindlin => TangentialModel::Mindlin(Mindlin::between(a, b, mu)?),
+            TangentialChoice::Linear => {
                 let ks = match ks {
                     Some(k) => k,
                     None => bail!("contact.tangential = \"linear\" needs contact.normal = \"linear\" (k_s from k_s_n_m)"),
                 };
                 TangentialModel::Linear(LinearShear::new(ks, mu).context("contact.k_s_n_m")?)
             }
-            other => bail!(
-                "contact.tangential = \"{other}\" is unknown (expected \"mindlin\" or \"linear\")"
-            ),
         };
-        let rolling = match self.rolling.as_str() {
-            "none" => RollingModel::None,
-            "rrlinear" => RollingModel::Spring(RollingSpring),
-            other => bail!(
-                "contact.rolling = \"{other}\" is unknown (expected \"none\" or \"rrlinear\")"
-            ),
+        let rolling = match self.rolling_choice()? {
+            RollingChoice::None => RollingModel::None,
+            RollingChoice::RrLinear => RollingModel::Spring(RollingSpring),
         };
         Ok(ContactModel {
             normal,

@@ -147,13 +147,9 @@ fn hold_increment(
     // reached when the mean force over a window of hold_steps is within tolerance (the
     // instantaneous force fluctuates with every rearrangement)
     let mut window = 0.0;
+    let mut budget = Budget::new(c.max_steps_per_increment);
     let mut done = false;
     let mut n = 0;
-    // the step at which the cap first carried a tenth of the target over a hold window: an
-    // increment still far from its target at the end of its budget gets the budget again
-    // from there (the cap may have spent most of it following a packing still settling)
-    let mut reached: Option<u64> = None;
-    let mut limit = c.max_steps_per_increment;
     loop {
         engine
             .step(world, &mut device.bodies)
@@ -161,12 +157,11 @@ fn hold_increment(
         n += 1;
         let fz = device.bodies.bodies[top].force.z;
         window += fz;
+        budget.step(n, fz);
         if n % c.hold_steps.max(1) == 0 {
             let mean = window / c.hold_steps.max(1) as f64;
             done = ((mean - target) / target).abs() < c.tolerance;
-            if reached.is_none() && mean >= 0.1 * target {
-                reached = Some(n);
-            }
+            budget.window(n, mean >= 0.1 * target);
             window = 0.0;
         }
         if n % every == 0 || done {
@@ -196,27 +191,125 @@ fn hold_increment(
         if done {
             return Ok(None);
         }
-        if n >= limit {
-            let err = ((fz - target) / target).abs();
-            if err >= 10.0 * c.tolerance {
-                if let Some(r) = reached.filter(|r| r + c.max_steps_per_increment > n) {
-                    limit = r + c.max_steps_per_increment;
-                    continue;
+        if n >= budget.limit {
+            let kpa = |f: f64| f / area / 1e3;
+            match budget.judge(n, fz, target, 10.0 * c.tolerance) {
+                Judged::Extended => continue,
+                // close enough to go on; the summary says so
+                Judged::CloseEnough { force, mean_of } => {
+                    return Ok(Some(format!(
+                        "consolidation increment {k} ended at {:.1} kPa{} for {:.1} kPa after {n} steps",
+                        kpa(force),
+                        mean_of.map_or(String::new(), |m| format!(" (the mean of its last {m} steps)")),
+                        kpa(target),
+                    )))
                 }
-                bail!(
-                    "consolidation did not reach {:.1} kPa within {} steps (at {:.1} kPa); \
+                Judged::Short { mean, mean_of } => bail!(
+                    "consolidation did not reach {:.1} kPa within {n} steps (at {:.1} kPa, the mean of \
+                     its last {mean_of} steps); \
                      raise consolidation.max_steps_per_increment or consolidation.servo_gain",
-                    target / area / 1e3,
-                    n,
-                    fz / area / 1e3
-                );
+                    kpa(target),
+                    kpa(mean),
+                ),
             }
-            // close enough to go on; the summary says so
-            return Ok(Some(format!(
-                "consolidation increment {k} ended at {:.1} kPa for {:.1} kPa after {n} steps",
-                fz / area / 1e3,
-                target / area / 1e3,
-            )));
+        }
+    }
+}
+
+/// How the end of an increment's step budget is judged.
+enum Judged {
+    /// The budget is given again.
+    Extended,
+    /// Close enough to go on: at one step's `force`, or at the mean force over its last
+    /// `mean_of` steps.
+    CloseEnough { force: f64, mean_of: Option<u64> },
+    /// Too far from the target: the mean force over the last `mean_of` steps.
+    Short { mean: f64, mean_of: u64 },
+}
+
+/// An increment's step budget: `max` steps, given again from the step at which the cap
+/// first began to carry a tenth of the target (the cap may have spent most of it following
+/// a packing still settling). An increment that would fail at the end of that is judged
+/// again by the mean force over the budget's last tenth (one step's force dips far below
+/// the mean while a frictionless bed rearranges under the cap) and, still short, gets the
+/// budget once more from the last time the cap began to carry a tenth of the target (the
+/// cap may have travelled most of its budget down to a loose bed at its speed limit, and a
+/// grain it hit on the way made the first). An increment that went on before goes on the
+/// same way: the lab suite's packings were drawn with it.
+struct Budget {
+    max: u64,
+    limit: u64,
+    tail: u64,
+    tail_sum: f64,
+    tail_n: u64,
+    first: Option<u64>,
+    last: Option<u64>,
+    carrying: bool,
+    late: bool,
+}
+
+impl Budget {
+    fn new(max: u64) -> Self {
+        Self {
+            max,
+            limit: max,
+            tail: (max / 10).max(1),
+            tail_sum: 0.0,
+            tail_n: 0,
+            first: None,
+            last: None,
+            carrying: false,
+            late: false,
+        }
+    }
+
+    /// The cap's force at step `n`.
+    fn step(&mut self, n: u64, force: f64) {
+        if n + self.tail > self.limit {
+            self.tail_sum += force;
+            self.tail_n += 1;
+        }
+    }
+
+    /// The end of a hold window at step `n`: whether the cap carried a tenth of the target.
+    fn window(&mut self, n: u64, carrying: bool) {
+        if carrying && !self.carrying {
+            self.first = self.first.or(Some(n));
+            self.last = Some(n);
+        }
+        self.carrying = carrying;
+    }
+
+    /// At the end of the budget (`n` steps, the cap's `force` now): go on, stop, or fail.
+    fn judge(&mut self, n: u64, force: f64, target: f64, within: f64) -> Judged {
+        let far = |f: f64| ((f - target) / target).abs() >= within;
+        if !far(force) {
+            return Judged::CloseEnough {
+                force,
+                mean_of: None,
+            };
+        }
+        let budget = |r: &u64| r + self.max > n;
+        if let Some(r) = self.first.filter(budget) {
+            self.limit = r + self.max;
+            return Judged::Extended;
+        }
+        let mean = self.tail_sum / self.tail_n.max(1) as f64;
+        if !far(mean) {
+            return Judged::CloseEnough {
+                force: mean,
+                mean_of: Some(self.tail_n),
+            };
+        }
+        if let Some(r) = self.last.filter(budget).filter(|_| !self.late) {
+            self.late = true;
+            self.limit = r + self.max;
+            (self.tail_sum, self.tail_n) = (0.0, 0);
+            return Judged::Extended;
+        }
+        Judged::Short {
+            mean,
+            mean_of: self.tail_n,
         }
     }
 }

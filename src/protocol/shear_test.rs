@@ -19,6 +19,8 @@ use std::time::Instant;
 pub struct ShearSummary {
     /// Scenario title.
     pub title: String,
+    /// `monotonic` or `cyclic` (`shear.mode`).
+    pub shear_mode: String,
     /// Number of spheres.
     pub particles: usize,
     /// Void ratio at the end of consolidation.
@@ -209,6 +211,7 @@ fn shear_with(
     warnings.extend(shear.warnings.iter().cloned());
     let summary = ShearSummary {
         title: sc.title.clone(),
+        shear_mode: sc.shear.mode.clone(),
         particles: r.world.particles.len(),
         void_ratio_consolidated: specimen.state.void_ratio,
         void_ratio_target: c.target_void_ratio,

@@ -103,10 +103,17 @@ pub fn compute(quantity: &str, run: &RunData) -> Option<f64> {
     }
 }
 
+/// Whether the run is a cyclic test: its summary says so (`shear_mode`); a summary written
+/// before it carried the mode is read by its cycles and its scenario's name.
 fn cyclic(run: &RunData) -> bool {
-    run.summary["cycles_to_liquefaction"].is_number()
-        || run.shear.col("cycle").iter().any(|c| *c > 0.0)
-        || run.provenance.scenario.contains("cyclic")
+    match run.summary["shear_mode"].as_str() {
+        Some(mode) => mode == "cyclic",
+        None => {
+            run.summary["cycles_to_liquefaction"].is_number()
+                || run.shear.col("cycle").iter().any(|c| *c > 0.0)
+                || run.provenance.scenario.contains("cyclic")
+        }
+    }
 }
 
 fn reached(s: &Table, gamma: f64) -> bool {

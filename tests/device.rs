@@ -1,5 +1,6 @@
 //! The stacked-ring device and its parts: exact ring contacts, seams without spurious force,
 //! the ring equation of motion, servos, energy inside the rings, and the shear box.
+use crate::common::close;
 use contact::{Material, NormalLaw};
 use sheardem::device::stacked_ring::{PartMaterials, RingCoupling, StackedRingSpec};
 use sheardem::device::{Bodies, Device, Drive, Servo, ServoLaw};
@@ -66,7 +67,7 @@ fn hertz_force(overlap: f64) -> f64 {
 }
 
 #[test]
-fn sphere_on_ring_face_and_edge_gives_hertz_force() {
+fn analytic_sphere_on_ring_face_and_edge_gives_hertz_force() {
     let dev = device(4);
     let ri = 0.05;
     let t = 0.00665;
@@ -155,7 +156,7 @@ fn seam_between_flush_rings_gives_one_contact_not_two() {
 }
 
 #[test]
-fn free_ring_under_constant_force_follows_f_t2_over_2m() {
+fn analytic_free_ring_under_constant_force_follows_f_t2_over_2m() {
     let dev = device(3);
     let mut w = world(&dev, &[], 0.0, false);
     let mut bodies: Bodies = dev.bodies.clone();
@@ -170,7 +171,7 @@ fn free_ring_under_constant_force_follows_f_t2_over_2m() {
     let t = steps as f64 * w.dt;
     let x = bodies.bodies[ring].displacement.x;
     let expected = f * t * t / (2.0 * m);
-    assert!((x / expected - 1.0).abs() < 1e-9, "{x} vs {expected}");
+    close("ring displacement F t^2 / 2m", x, expected, 1e-9);
     assert!((bodies.bodies[ring].velocity.x - f * t / m).abs() < 1e-9);
     let wall = w.walls.get(bodies.bodies[ring].walls[0]);
     assert!((wall.origin().x - x).abs() < 1e-15);
@@ -227,7 +228,7 @@ fn ring_stack_with_spheres_at_rest_stays_at_rest() {
 }
 
 #[test]
-fn spheres_bouncing_inside_rings_and_between_frictionless_caps_conserve_energy() {
+fn analytic_spheres_in_rings_between_frictionless_caps_conserve_energy() {
     let mut s = spec(4);
     s.coupling = RingCoupling::Free;
     let dev = s.build(PartMaterials { cap: 1, ring: 1 });
@@ -358,7 +359,7 @@ fn shear_box_is_built_from_the_same_parts() {
 /// (bottom: it moves with the bottom cap; top: the one below the cap's own ring stays); the
 /// A-2 rigid stack is every ring but the one stuck to the top cap.
 #[test]
-fn rings_held_by_the_caps_follow_the_seed_models() {
+fn seed_rings_held_by_the_caps_follow_the_models() {
     let names = |dev: &Device, body: usize| -> Vec<String> {
         let mut n: Vec<String> = dev.bodies.bodies[body]
             .walls
@@ -420,10 +421,7 @@ fn rings_held_by_the_caps_follow_the_seed_models() {
             // the stack weighs its own rings only
             let m = dev.bodies.bodies[dev.lateral[0]].mass_kg;
             let expected = free_rings as f64 * s.ring_mass_kg;
-            assert!(
-                (m / expected - 1.0).abs() < 1e-12,
-                "{case}: {m} vs {expected}"
-            );
+            close(&format!("{case}: mass"), m, expected, 1e-12);
         }
     }
 }

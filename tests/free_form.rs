@@ -5,7 +5,7 @@ use contact::stability::HertzImpact;
 use contact::Material;
 
 #[test]
-fn head_on_impact_matches_hertz_theory() {
+fn analytic_head_on_impact_matches_hertz() {
     let t = tmp();
     let out = t.path().join("impact");
     sheardem_ok(&[
@@ -36,22 +36,9 @@ fn head_on_impact_matches_hertz_theory() {
         Material::effective_youngs(&steel, &steel),
         1.0,
     );
-    let rel = |a: f64, b: f64| (a - b).abs() / b;
-    assert!(
-        rel(peak_overlap, th.peak_overlap) < 0.01,
-        "{peak_overlap} vs {}",
-        th.peak_overlap
-    );
-    assert!(
-        rel(peak_force, th.peak_force) < 0.01,
-        "{peak_force} vs {}",
-        th.peak_force
-    );
-    assert!(
-        rel(duration, th.duration) < 0.01,
-        "{duration} vs {}",
-        th.duration
-    );
+    close("peak overlap", peak_overlap, th.peak_overlap, 0.01);
+    close("peak force", peak_force, th.peak_force, 0.01);
+    close("contact duration", duration, th.duration, 0.01);
 
     // the spheres rebound with their initial speeds (elastic, frictionless)
     let parts = read_csv(&out.join("particles.csv"));
@@ -107,7 +94,7 @@ fn cloud_scenario(seed: u64, end_time: f64, threads_note: &str) -> String {
 }
 
 #[test]
-fn elastic_frictionless_cloud_conserves_energy_over_1e5_steps() {
+fn analytic_elastic_cloud_conserves_energy_over_1e5_steps() {
     let t = tmp();
     let sc = write(t.path(), "cloud.toml", &cloud_scenario(7, 0.02, "energy"));
     let out = t.path().join("out");
@@ -273,32 +260,27 @@ fn bad_input_is_refused_with_the_culprit_named() {
             "{name} left output behind"
         );
     }
-    // a simple-shear key in a free-form problem
-    let out = t.path().join("out-shear-key");
-    expect_error(
-        &[
-            "run",
-            "scenarios/verification/hertz-impact.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
+    // a simple-shear key in a free-form problem, and an unknown key, through --set
+    for (set, needle) in [
+        (
             "simulation.density_scaling=10",
-        ],
-        "simulation.density_scaling belongs to a kind = \"simple_shear\" scenario, not to kind = \"free\"",
-    );
-    // --set with an unknown key
-    let out = t.path().join("out-set");
-    expect_error(
-        &[
-            "run",
-            "scenarios/verification/hertz-impact.toml",
-            "--out",
-            out.to_str().unwrap(),
-            "--set",
-            "simulation.bogus=1",
-        ],
-        "bogus",
-    );
+            "simulation.density_scaling belongs to a kind = \"simple_shear\" scenario, not to kind = \"free\"",
+        ),
+        ("simulation.bogus=1", "bogus"),
+    ] {
+        let out = t.path().join("out-set");
+        expect_error(
+            &[
+                "run",
+                "scenarios/verification/hertz-impact.toml",
+                "--out",
+                out.to_str().unwrap(),
+                "--set",
+                set,
+            ],
+            needle,
+        );
+    }
 }
 
 #[test]
@@ -321,7 +303,7 @@ fn existing_output_is_not_overwritten_without_force() {
 }
 
 #[test]
-fn sphere_dropped_on_a_floor_rests_at_the_hertz_overlap() {
+fn analytic_sphere_on_a_floor_rests_at_the_hertz_overlap() {
     // scenarios/verification/sphere-on-floor.toml: after the bounces die out the sphere
     // carries its weight, m g = (4/3) E* sqrt(R) delta^1.5, E* of steel on aluminium
     let t = tmp();
@@ -344,8 +326,8 @@ fn sphere_dropped_on_a_floor_rests_at_the_hertz_overlap() {
     let delta = (weight / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
     let (overlap, fn_n) = (f(last, "overlap_m"), f(last, "fn_n"));
     println!("overlap {overlap:.6e} m (Hertz {delta:.6e}), normal force {fn_n:.6e} N (weight {weight:.6e})");
-    assert!((overlap / delta - 1.0).abs() < 1e-6, "{overlap} vs {delta}");
-    assert!((fn_n / weight - 1.0).abs() < 1e-6, "{fn_n} vs {weight}");
+    close("overlap", overlap, delta, 1e-6);
+    close("fn_n", fn_n, weight, 1e-6);
     // it rolls without slipping: no tangential force is needed
     assert!(f(last, "ft_n") < 1e-9 * weight, "{last:?}");
 }
@@ -354,7 +336,7 @@ fn sphere_dropped_on_a_floor_rests_at_the_hertz_overlap() {
 /// meets a floor at 0.2 m/s (no gravity) leaves at e times that, for a linear and a Hertz
 /// spring. With the clamp left out of the inversion, 0.4 rebounded at 0.472.
 #[test]
-fn sphere_wall_rebound_meets_the_restitution_under_the_clamp() {
+fn analytic_sphere_wall_rebound_meets_the_restitution() {
     let t = tmp();
     for (normal, extra) in [("linear", "k_n_n_m = 2e6\n"), ("hertz", "")] {
         for e in [0.2, 0.4, 0.6] {
@@ -403,10 +385,7 @@ material = "steel"
             let vz = f(parts.last().unwrap(), "vz_m_s");
             let measured = vz / 0.2;
             println!("{normal}: restitution {e}, rebound {measured:.5} (tolerance 0.2 %)");
-            assert!(
-                (measured / e - 1.0).abs() < 2e-3,
-                "{normal}: asked {e}, rebounds at {measured}"
-            );
+            close("measured", measured, e, 2e-3);
         }
     }
 }

@@ -100,7 +100,7 @@ fn sample(
 }
 
 #[test]
-fn lattice_porosities_inside_a_sphere() {
+fn analytic_lattice_porosities_inside_a_sphere() {
     let r = 1.0;
     // simple cubic: n = 1 - pi/6
     let (pos, rad, c) = lattice(2.0 * r, r, &[V::zeros()], 26.0);
@@ -133,7 +133,7 @@ fn lattice_porosities_inside_a_sphere() {
 }
 
 #[test]
-fn overlap_volumes_are_taken_off_the_solid() {
+fn analytic_overlap_volumes_are_taken_off_the_solid() {
     // two spheres of radius 1 overlapping by 0.2, both inside the region: solid = 2 spheres
     // less their lens
     let pos = vec![V::zeros(), V::new(1.8, 0.0, 0.0)];
@@ -162,7 +162,7 @@ fn overlap_volumes_are_taken_off_the_solid() {
 }
 
 #[test]
-fn fabric_of_a_simple_cubic_lattice_is_exactly_isotropic() {
+fn analytic_fabric_of_a_simple_cubic_lattice_is_isotropic() {
     let (pos, rad, c) = lattice(2.0, 1.0, &[V::zeros()], 16.0);
     let s = sample(&pos, &rad, &c, V::zeros(), 12.0);
     for k in 0..3 {
@@ -202,7 +202,7 @@ fn fabric_of_a_random_packing_is_near_isotropic() {
 }
 
 #[test]
-fn least_squares_strain_rate_recovers_an_affine_field() {
+fn analytic_least_squares_strain_rate_recovers_an_affine_field() {
     // scattered bodies moving with v = v0 + L x
     let l = Matrix3::new(0.3, -1.2, 0.7, 0.05, -0.4, 2.0, -0.9, 0.6, 0.1);
     let v0 = V::new(0.01, -0.02, 0.5);
@@ -240,7 +240,7 @@ fn least_squares_strain_rate_recovers_an_affine_field() {
 }
 
 #[test]
-fn derived_angles_of_a_known_stress() {
+fn analytic_derived_angles_of_a_known_stress() {
     // sigma'_zz 100, sigma'_xx 50, tau 25 (kPa): the Mohr angles and the major axis
     let st = Matrix3::new(50.0, 0.0, 25.0, 0.0, 50.0, 0.0, 25.0, 0.0, 100.0) * 1e3;
     let s = regions::RegionSample {

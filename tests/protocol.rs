@@ -72,7 +72,7 @@ fn final_profile(r: &Run) -> (Vec<(f64, f64)>, f64) {
 }
 
 #[test]
-fn a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
+fn seed_a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
     // spheres glued to the caps; the rings follow a straight line
     let a5 = quick("steel/A-5", &[]);
     let (prof, cap) = final_profile(a5);
@@ -129,7 +129,7 @@ fn ru_max(r: &Run) -> f64 {
 }
 
 #[test]
-fn dense_gravel_dilates_without_softening() {
+fn seed_dense_gravel_dilates_without_softening() {
     let r = quick("gravel/mono-100kPa-Dr87", &[]);
     let last = r.shear.last().unwrap();
     assert!(f(last, "ru") < -0.2, "final r_u {}", f(last, "ru"));
@@ -152,7 +152,7 @@ fn dense_gravel_dilates_without_softening() {
 /// it contracts, then passes a phase transformation into dilation, as the seed's loose
 /// specimens do.
 #[test]
-fn loose_gravel_builds_pore_pressure_then_transforms() {
+fn seed_loose_gravel_builds_pore_pressure_then_transforms() {
     let r = quick("gravel/mono-100kPa-Dr49", &[]);
     let dense = quick("gravel/mono-100kPa-Dr87", &[]);
     assert!(ru_max(r) > 0.1, "largest r_u {}", ru_max(r));
@@ -196,7 +196,7 @@ fn loose_gravel_builds_pore_pressure_then_transforms() {
 /// after cycle until the specimen liquefies (3.75 % single-amplitude strain) within the
 /// seed's range of cycles, with r_u above 0.7.
 #[test]
-fn cyclic_loose_gravel_liquefies() {
+fn seed_cyclic_loose_gravel_liquefies() {
     let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
     let ru_at = |c: u64| {
         r.shear

@@ -2,7 +2,7 @@
 use crate::common::*;
 
 #[test]
-fn ringpack_bench_runs_and_counts_the_peers_contacts() {
+fn peer_ringpack_bench_counts_the_peers_contacts() {
     let input = root().join("benches/data/ringpack.xyzr");
     assert!(input.exists(), "{} is missing", input.display());
     for bp in ["parry", "cells"] {

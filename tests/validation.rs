@@ -47,7 +47,7 @@ fn fake_run(dir: &Path) {
 }
 
 #[test]
-fn a_collected_run_is_thinned_and_judged_against_the_seed() {
+fn seed_a_collected_run_is_thinned_and_judged() {
     let t = tmp();
     let run = t.path().join("run");
     fake_run(&run);
@@ -149,7 +149,7 @@ fn collecting_something_that_is_not_a_run_fails_and_writes_nothing() {
 /// docs/validation.md is generated: regenerating it from the committed runs gives the same
 /// text, so no hand edit and no stale table survives.
 #[test]
-fn the_committed_validation_document_is_the_one_the_committed_runs_give() {
+fn seed_the_committed_validation_document_is_regenerated() {
     let t = tmp();
     let out = t.path().join("validation.md");
     let root = root();

@@ -65,8 +65,21 @@ fn rel(a: f64, b: f64) -> f64 {
     (a - b).abs() / b.abs()
 }
 
+/// Assert `measured` within relative `tol` of `expected`, printing both and the tolerance
+/// (`cargo test -- --nocapture` shows the evidence).
+fn close(what: &str, measured: f64, expected: f64, tol: f64) {
+    let r = rel(measured, expected);
+    println!(
+        "{what}: measured {measured:.6e}, expected {expected:.6e}, relative error {r:.2e} (tolerance {tol:.0e})"
+    );
+    assert!(
+        r < tol,
+        "{what}: measured {measured:e}, expected {expected:e}, relative error {r:.3e} above the tolerance {tol:e}"
+    );
+}
+
 #[test]
-fn hertz_sphere_sphere_impact_matches_theory() {
+fn analytic_hertz_sphere_sphere_impact() {
     let s = steel();
     let r: f64 = 4.7625e-3;
     let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
@@ -76,29 +89,17 @@ fn hertz_sphere_sphere_impact_matches_theory() {
     let e_star = Material::effective_youngs(&s, &s);
     let th = HertzImpact::new(m_eff, r_eff, e_star, v);
     let (d, f, tc, vout) = impact(&model, m_eff, r_eff, v, th.duration / 2000.0);
-    assert!(
-        rel(d, th.peak_overlap) < 0.01,
-        "overlap {d} vs {}",
-        th.peak_overlap
-    );
-    assert!(
-        rel(f, th.peak_force) < 0.01,
-        "force {f} vs {}",
-        th.peak_force
-    );
-    assert!(
-        rel(tc, th.duration) < 0.01,
-        "duration {tc} vs {}",
-        th.duration
-    );
-    assert!(rel(vout, v) < 1e-3, "elastic rebound {vout}");
+    close("peak overlap", d, th.peak_overlap, 0.01);
+    close("peak force", f, th.peak_force, 0.01);
+    close("contact duration", tc, th.duration, 0.01);
+    close("rebound speed", vout, v, 1e-3);
     // sanity of the closed form itself: a factor sqrt(2) in E* moves the peak overlap by 13 %
     let off = HertzImpact::new(m_eff, r_eff, e_star * 2f64.sqrt(), v);
     assert!(rel(off.peak_overlap, d) > 0.1);
 }
 
 #[test]
-fn hertz_sphere_wall_impact_matches_theory() {
+fn analytic_hertz_sphere_wall_impact() {
     let (s, w) = (steel(), aluminium());
     let r: f64 = 4.7625e-3;
     let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
@@ -107,20 +108,25 @@ fn hertz_sphere_wall_impact_matches_theory() {
     let e_star = Material::effective_youngs(&s, &w);
     let th = HertzImpact::new(m, r, e_star, v);
     let (d, f, tc, _) = impact(&model, m, r, v, th.duration / 2000.0);
-    assert!(rel(d, th.peak_overlap) < 0.01);
-    assert!(rel(f, th.peak_force) < 0.01);
-    assert!(rel(tc, th.duration) < 0.01);
+    close("peak overlap", d, th.peak_overlap, 0.01);
+    close("peak force", f, th.peak_force, 0.01);
+    close("contact duration", tc, th.duration, 0.01);
     // E* of the unlike pair differs from the like pair: the wall material matters
     assert!(rel(e_star, Material::effective_youngs(&s, &s)) > 0.3);
 }
 
 #[test]
-fn linear_dashpot_restitution_is_exact() {
+fn analytic_linear_dashpot_restitution() {
     let m = 1e-3;
     let k = 1e6;
     for e in [0.3, 0.5, 0.9] {
         let beta = Dashpot::ratio_for_restitution_linear(e).unwrap();
-        assert!(rel(Dashpot::restitution_linear(beta), e) < 1e-12);
+        close(
+            "closed-form restitution",
+            Dashpot::restitution_linear(beta),
+            e,
+            1e-12,
+        );
         let mut model = ContactModel {
             normal: NormalModel::Linear(LinearSpring::new(k).unwrap()),
             damping: Dashpot::new(beta, 0.0).unwrap(),
@@ -130,7 +136,7 @@ fn linear_dashpot_restitution_is_exact() {
         };
         let period = std::f64::consts::PI * (m / k).sqrt();
         let (_, _, _, vout) = impact(&model, m, 1e-3, 1.0, period / 20000.0);
-        assert!(rel(vout, e) < 2e-3, "e = {e}: measured {vout}");
+        close("rebound speed", vout, e, 2e-3);
         // with the no-tension clamp the dashpot cannot pull back at the end: the rebound is faster
         model.no_tension = true;
         let (_, _, _, vclamp) = impact(&model, m, 1e-3, 1.0, period / 20000.0);
@@ -139,7 +145,7 @@ fn linear_dashpot_restitution_is_exact() {
 }
 
 #[test]
-fn liggghts_hertz_convention_is_close_to_target() {
+fn peer_liggghts_hertz_dashpot_convention() {
     let s = steel();
     let r: f64 = 4.7625e-3;
     let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3) / 2.0;
@@ -158,7 +164,7 @@ fn liggghts_hertz_convention_is_close_to_target() {
 /// SI units, independent of the dimensionless solver the ratio comes from. Before the clamp
 /// was inverted, 0.2, 0.4 and 0.6 rebounded at 0.325, 0.472 and 0.632 with the clamp on.
 #[test]
-fn restitution_is_met_with_and_without_the_clamp() {
+fn analytic_restitution_with_and_without_the_clamp() {
     let (s, w) = (steel(), aluminium());
     let r: f64 = 4.7625e-3;
     let m = s.density_kg_m3 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
@@ -185,10 +191,7 @@ fn restitution_is_met_with_and_without_the_clamp() {
                 };
                 let (_, _, _, vout) = impact(&model, m, r, v, duration / 20000.0);
                 let measured = vout / v;
-                assert!(
-                    rel(measured, e) < 2e-3,
-                    "{spring:?}, no_tension {no_tension}, v {v}: asked {e}, rebounds at {measured}"
-                );
+                close("restitution", measured, e, 2e-3);
             }
         }
     }
@@ -198,9 +201,14 @@ fn restitution_is_met_with_and_without_the_clamp() {
 /// frequency and the entry speed, the force delta + 2 delta' falls to zero at t = 2, where the
 /// speed is -exp(-2). No smaller restitution can be asked for with the clamp.
 #[test]
-fn clamped_critical_damping_rebounds_at_exp_minus_two() {
+fn analytic_clamped_critical_damping_rebounds_at_exp_minus_two() {
     let floor = Dashpot::restitution(1.0, Spring::Linear, true);
-    assert!(rel(floor, (-2.0f64).exp()) < 1e-6, "{floor}");
+    close(
+        "lowest restitution under the clamp",
+        floor,
+        (-2.0f64).exp(),
+        1e-6,
+    );
     let err = Dashpot::ratio_for_restitution(0.1, Spring::Linear, true).unwrap_err();
     let text = err.to_string();
     assert!(
@@ -209,26 +217,28 @@ fn clamped_critical_damping_rebounds_at_exp_minus_two() {
     );
     // without the clamp it is reached
     let beta = Dashpot::ratio_for_restitution(0.1, Spring::Linear, false).unwrap();
-    assert!(rel(Dashpot::restitution_linear(beta), 0.1) < 1e-12);
+    close(
+        "closed-form restitution",
+        Dashpot::restitution_linear(beta),
+        0.1,
+        1e-12,
+    );
 }
 
 #[test]
-fn mindlin_to_hertz_stiffness_ratio() {
+fn analytic_mindlin_to_hertz_stiffness_ratio() {
     for nu in [0.0, 0.28, 0.33, 0.45] {
         let mat = Material::from_shear_modulus(78.1e9, nu, 7830.0).unwrap();
         let model = hertz_mindlin(&mat, &mat, 0.5, Dashpot::NONE);
         let nr = model.normal.response(1e-6, 2e-3);
         let ratio = model.tangential.stiffness(&nr) / nr.stiffness;
         let expected = 2.0 * (1.0 - nu) / (2.0 - nu);
-        assert!(
-            rel(ratio, expected) < 1e-12,
-            "nu {nu}: {ratio} vs {expected}"
-        );
+        close("Mindlin / Hertz stiffness ratio", ratio, expected, 1e-12);
     }
 }
 
 #[test]
-fn tangential_spring_then_coulomb_limit_and_dissipation() {
+fn analytic_tangential_spring_then_coulomb_limit() {
     let s = steel();
     let model = hertz_mindlin(&s, &s, 0.3, Dashpot::NONE);
     let (delta, r, m) = (1e-6, 2e-3, 1e-3);
@@ -244,7 +254,12 @@ fn tangential_spring_then_coulomb_limit_and_dissipation() {
         assert!(c.tangential.norm() <= 0.3 * c.normal_elastic * (1.0 + 1e-12));
         if !c.sliding {
             // elastic part: force grows linearly with the tangential displacement
-            assert!(rel(c.tangential.x, ks * v * dt * step as f64) < 1e-9);
+            close(
+                "shear force while sticking",
+                c.tangential.x,
+                ks * v * dt * step as f64,
+                1e-9,
+            );
         } else {
             slid += v * dt;
         }
@@ -256,15 +271,16 @@ fn tangential_spring_then_coulomb_limit_and_dissipation() {
     let stored = fmax * fmax / (2.0 * ks);
     // total work = stored spring energy + mu F_n * slid distance
     let dissipated = work - stored;
-    assert!(
-        rel(dissipated, fmax * slid) < 2e-3,
-        "{dissipated} vs {}",
-        fmax * slid
+    close(
+        "energy dissipated in sliding",
+        dissipated,
+        fmax * slid,
+        2e-3,
     );
 }
 
 #[test]
-fn stored_shear_force_rotates_with_the_contact() {
+fn analytic_stored_shear_force_rotates_with_the_contact() {
     let s = steel();
     let model = hertz_mindlin(&s, &s, 1.0, Dashpot::NONE);
     let mut k = kin(1e-6, 2e-3, 1e-3, Vec3::new(1e-3, 0.0, 0.0));
@@ -279,11 +295,16 @@ fn stored_shear_force_rotates_with_the_contact() {
     k.v_rel = Vec3::zeros();
     let c = model.evaluate(&k, 1e-7, &mut h);
     assert!(c.tangential.dot(&k.normal).abs() < 1e-12 * before);
-    assert!(rel(c.tangential.norm(), before) < 1e-12);
+    close(
+        "shear force after rotation",
+        c.tangential.norm(),
+        before,
+        1e-12,
+    );
 }
 
 #[test]
-fn rolling_moment_grows_then_caps_at_mu_r_r_fn() {
+fn analytic_rolling_moment_caps_at_mu_r_r_fn() {
     let (k_n, mu_r, r) = (7.5e6, 0.1, 5e-3);
     let model = ContactModel {
         normal: NormalModel::Linear(LinearSpring::new(k_n).unwrap()),
@@ -309,17 +330,22 @@ fn rolling_moment_grows_then_caps_at_mu_r_r_fn() {
         );
         let elastic = kr * 0.2 * dt * step as f64;
         if elastic < limit {
-            assert!(rel(c.rolling_moment.y, elastic) < 1e-9);
+            close("rolling moment, elastic", c.rolling_moment.y, elastic, 1e-9);
         } else {
             capped = true;
-            assert!(rel(c.rolling_moment.y, limit) < 1e-12);
+            close(
+                "rolling moment at its limit",
+                c.rolling_moment.y,
+                limit,
+                1e-12,
+            );
         }
     }
     assert!(capped);
 }
 
 #[test]
-fn local_damping_opposes_motion() {
+fn analytic_local_damping_opposes_motion() {
     let f = Vec3::new(2.0, -4.0, 1.0);
     let v = Vec3::new(1.0, 1.0, 0.0);
     let d = body::local_damping(f, v, 0.1);

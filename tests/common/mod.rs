@@ -122,3 +122,16 @@ pub fn run_and_compare(scenario: &Path, out: &Path, lab: &Path) -> serde_json::V
     ]);
     serde_json::from_str(&json).unwrap()
 }
+
+/// Assert `measured` within relative `tol` of `expected`, printing both and the tolerance:
+/// the evidence an analytic, peer or seed test gives (`cargo test -- --nocapture` shows it).
+pub fn close(what: &str, measured: f64, expected: f64, tol: f64) {
+    let r = (measured - expected).abs() / expected.abs();
+    println!(
+        "{what}: measured {measured:.6e}, expected {expected:.6e}, relative error {r:.2e} (tolerance {tol:.0e})"
+    );
+    assert!(
+        r < tol,
+        "{what}: measured {measured:e}, expected {expected:e}, relative error {r:.3e} above the tolerance {tol:e}"
+    );
+}

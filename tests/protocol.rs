@@ -85,19 +85,22 @@ fn seed_a5_follows_simple_shear_while_a1_has_gaps_at_the_caps() {
         / prof.len() as f64)
         .sqrt()
         / cap;
-    assert!(
-        misfit < 0.12,
-        "A-5 ring profile misfit {misfit:.3} of the cap displacement"
+    finding(
+        "A-5 ring profile misfit, of the cap's displacement",
+        misfit,
+        0.0,
+        0.12,
     );
     // free rings and low cap friction; spheres slide at the caps, the lowest ring lags
     let a1 = quick("steel/A-1", &[]);
     let (prof, cap) = final_profile(a1);
     let lowest = prof.iter().min_by(|a, b| a.0.total_cmp(&b.0)).unwrap().1;
     let gap = (cap - lowest) / cap;
-    assert!(
-        gap > 0.3,
-        "A-1 gap at the bottom cap is {:.0} % of its displacement",
-        100.0 * gap
+    finding(
+        "A-1 gap at the bottom cap, of its displacement",
+        gap,
+        0.3,
+        f64::INFINITY,
     );
     // the "actual" strain through the free rings: nearly the imposed one in A-5, a fraction
     // of it in A-1
@@ -132,7 +135,12 @@ fn ru_max(r: &Run) -> f64 {
 fn seed_dense_gravel_dilates_without_softening() {
     let r = quick("gravel/mono-100kPa-Dr87", &[]);
     let last = r.shear.last().unwrap();
-    assert!(f(last, "ru") < -0.2, "final r_u {}", f(last, "ru"));
+    finding(
+        "dense gravel: r_u at the end",
+        f(last, "ru"),
+        f64::NEG_INFINITY,
+        -0.2,
+    );
     let peak = r.summary["tau_peak_kpa"].as_f64().unwrap();
     assert!(
         f(last, "tau_kpa") > 0.95 * peak,
@@ -213,10 +221,20 @@ fn seed_cyclic_loose_gravel_liquefies() {
     );
     let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
     // the seed: 4 to 7 cycles; the quick twin at e = 0.7410 takes 7 (seed 1)
-    assert!((3..=8).contains(&n), "liquefied in {n} cycles");
+    finding(
+        "loose cyclic gravel: cycles to liquefaction",
+        n as f64,
+        3.0,
+        8.0,
+    );
     let last = r.shear.last().unwrap();
     assert!(f(last, "gamma_pct").abs() >= 3.75 - 1e-9);
-    assert!(ru_max(r) > 0.7, "largest r_u {}", ru_max(r));
+    finding(
+        "loose cyclic gravel: largest r_u",
+        ru_max(r),
+        0.7,
+        f64::INFINITY,
+    );
     let cycles = last["cycle"].parse::<u64>().unwrap();
     // the report of a cyclic run has its loops and r_u per cycle, one point per cycle begun
     sheardem_ok(&["report", r.dir.to_str().unwrap()]);

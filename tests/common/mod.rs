@@ -135,3 +135,13 @@ pub fn close(what: &str, measured: f64, expected: f64, tol: f64) {
         "{what}: measured {measured:e}, expected {expected:e}, relative error {r:.3e} above the tolerance {tol:e}"
     );
 }
+
+/// Assert that `measured` lies in `[low, high]`, the range a finding of the seed is read as,
+/// printing both (a bound may be infinite).
+pub fn finding(what: &str, measured: f64, low: f64, high: f64) {
+    println!("{what}: measured {measured:.4}, the seed's finding read as [{low}, {high}]");
+    assert!(
+        measured >= low && measured <= high,
+        "{what}: measured {measured}, outside [{low}, {high}]"
+    );
+}

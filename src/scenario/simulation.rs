@@ -16,6 +16,16 @@ pub enum Kind {
     Shear,
 }
 
+impl Kind {
+    /// The kind's name in a scenario file (`kind = "..."`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Free => "free",
+            Kind::Shear => "simple_shear",
+        }
+    }
+}
+
 /// `[simulation]`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -59,9 +69,6 @@ fn broadphase() -> String {
     "parry".into()
 }
 
-/// A kind's own key and its value, if given.
-type Key<'a> = (&'a str, Option<f64>);
-
 /// Earth's gravity, a shear test's default.
 const EARTH: [f64; 3] = [0.0, 0.0, -9.81];
 
@@ -90,24 +97,26 @@ impl SimulationSpec {
             vec3(g, "simulation.gravity_m_s2")?;
         }
         self.guard()?;
-        let (own, other): (&[Key], &[Key]) = (
-            &[
-                ("density_scaling", self.density_scaling),
-                ("checkpoint_interval_s", self.checkpoint_interval_s),
-            ],
-            &[
-                ("end_time_s", self.end_time_s),
-                ("output_interval_s", self.output_interval_s),
-                ("local_damping", self.local_damping),
-            ],
-        );
-        let (own, other, kind_name, other_name) = match kind {
-            Kind::Shear => (own, other, "simple_shear", "free"),
-            Kind::Free => (other, own, "free", "simple_shear"),
-        };
-        if let Some((k, _)) = other.iter().find(|(_, v)| v.is_some()) {
+        // the keys of one kind, with the kind they belong to
+        let kinds_own = [
+            ("density_scaling", self.density_scaling, Kind::Shear),
+            (
+                "checkpoint_interval_s",
+                self.checkpoint_interval_s,
+                Kind::Shear,
+            ),
+            ("end_time_s", self.end_time_s, Kind::Free),
+            ("output_interval_s", self.output_interval_s, Kind::Free),
+            ("local_damping", self.local_damping, Kind::Free),
+        ];
+        if let Some((k, _, owner)) = kinds_own
+            .iter()
+            .find(|(_, v, owner)| v.is_some() && *owner != kind)
+        {
             bail!(
-                "simulation.{k} belongs to a kind = \"{other_name}\" scenario, not to kind = \"{kind_name}\"{}",
+                "simulation.{k} belongs to a kind = \"{}\" scenario, not to kind = \"{}\"{}",
+                owner.name(),
+                kind.name(),
                 if *k == "local_damping" {
                     " (a shear test sets it in preparation.local_damping, for preparation and consolidation)"
                 } else {
@@ -116,9 +125,12 @@ impl SimulationSpec {
             );
         }
         if kind == Kind::Free {
-            for (k, v) in &own[..2] {
+            for (k, v) in [
+                ("end_time_s", self.end_time_s),
+                ("output_interval_s", self.output_interval_s),
+            ] {
                 match v {
-                    Some(v) => positive_seconds(k, *v)?,
+                    Some(v) => positive_seconds(k, v)?,
                     None => bail!("simulation.{k} is required for kind = \"free\""),
                 }
             }

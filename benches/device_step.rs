@@ -39,17 +39,9 @@ fn bench(c: &mut Criterion) {
     for (x, r) in &spheres {
         particles.push(*x, *r, steel.density_kg_m3, built.particle_material);
     }
-    let mut world = World {
-        particles,
-        walls: std::mem::take(&mut device.walls),
-        interactions,
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        dt: sc.simulation.dt_s,
-        time: 0.0,
-        steps: 0,
-        local_damping: 0.0,
-        glue_velocity: Vec::new(),
-    };
+    let walls = std::mem::take(&mut device.walls);
+    let mut world = World::new(particles, walls, interactions, sc.simulation.dt_s)
+        .with_gravity(Vec3::new(0.0, 0.0, -9.81));
     let mut bodies = device.bodies;
     let mut engine = Engine::new(built.broadphase, 1e-3);
     engine.prime(&mut world);

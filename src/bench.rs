@@ -154,17 +154,7 @@ pub fn ringpack_world(spheres: &[(Vec3, f64)]) -> Result<World> {
             },
         ],
     )?;
-    Ok(World {
-        particles,
-        walls,
-        interactions,
-        gravity: Vec3::new(0.0, 0.0, -9.81),
-        dt: 1e-6,
-        time: 0.0,
-        steps: 0,
-        local_damping: 0.0,
-        glue_velocity: Vec::new(),
-    })
+    Ok(World::new(particles, walls, interactions, 1e-6).with_gravity(Vec3::new(0.0, 0.0, -9.81)))
 }
 
 /// Run the benchmark: load, prime (untimed), time `steps` steps.

@@ -22,7 +22,8 @@ struct Model {
     /// Scenario file (TOML).
     scenario: PathBuf,
     /// Override a scenario key by its dotted path, e.g. --set simulation.dt_s=1e-7 or
-    /// --set device.cap_friction=0.4 (an unknown key is an error).
+    /// --set device.cap_friction=0.4 (an unknown key is an error); KEY= with nothing after
+    /// the = removes the key, so that its default applies.
     #[arg(long = "set", value_name = "KEY=VALUE")]
     set: Vec<String>,
 }

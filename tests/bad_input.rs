@@ -114,6 +114,12 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
             "write device.cap_friction = 0.4 in the scenario",
         ),
         (
+            // the dashpots have one name too: the damping ratios in place of the restitution
+            "effect-dashpots.toml",
+            format!("{good}\n[effects.viscous_damping]\nbeta = 0.1\n"),
+            "remove contact.restitution, write contact.normal_damping_ratio = 0.1 and contact.shear_damping_ratio = 0.1 in the scenario (on the command line, --set contact.restitution= --set contact.normal_damping_ratio=0.1",
+        ),
+        (
             "dt.toml",
             good.replace("dt_s = 1e-06", "dt_s = 5e-06"),
             "critical timestep",

@@ -71,17 +71,8 @@ fn contact_history_survives_neighbour_list_rebuilds() {
         friction: 0.5,
         ..ContactSpec::default()
     };
-    let mut w = World {
-        particles: p,
-        walls: Default::default(),
-        interactions: spec.interactions(&[steel], &[]).unwrap(),
-        gravity: Vec3::zeros(),
-        dt: 1e-7,
-        time: 0.0,
-        steps: 0,
-        local_damping: 0.0,
-        glue_velocity: Vec::new(),
-    };
+    let interactions = spec.interactions(&[steel], &[]).unwrap();
+    let mut w = World::new(p, Default::default(), interactions, 1e-7);
     for kind in [BroadPhaseKind::Parry, BroadPhaseKind::Cells] {
         let mut w = w.clone();
         let mut e = Engine::new(kind, 1e-3);

@@ -39,21 +39,9 @@ fn world(dev: &Device, spheres: &[(Vec3, Vec3)], friction: f64, gravity: bool) -
             friction: 0.0,
         })
         .collect();
-    World {
-        particles: p,
-        walls: dev.walls.clone(),
-        interactions: spec.interactions(&[steel(), aluminium()], &walls).unwrap(),
-        gravity: if gravity {
-            Vec3::new(0.0, 0.0, -9.81)
-        } else {
-            Vec3::zeros()
-        },
-        dt: 2e-7,
-        time: 0.0,
-        steps: 0,
-        local_damping: 0.0,
-        glue_velocity: Vec::new(),
-    }
+    let interactions = spec.interactions(&[steel(), aluminium()], &walls).unwrap();
+    let g = if gravity { -9.81 } else { 0.0 };
+    World::new(p, dev.walls.clone(), interactions, 2e-7).with_gravity(Vec3::new(0.0, 0.0, g))
 }
 
 fn device(rings: usize) -> Device {

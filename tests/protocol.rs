@@ -471,7 +471,7 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
     );
 }
 
-/// Strong contact dashpots (viscous_damping beta 0.1) on the lab box: a consolidation servo
+/// Strong contact dashpots (damping ratio 0.1 in place of the restitution) on the lab box: a consolidation servo
 /// on PFC's scale, the springs only, overshoots every step (the dashpots add c / (k dt), about
 /// three times the springs, to its loop gain) and runs every increment to its step budget
 /// short of the target; one whose scale counts the dashpots consolidates to sigma'_v0.
@@ -483,7 +483,11 @@ fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
                 "shear_box/lab-box",
                 &[
                     "--set",
-                    "effects.viscous_damping.beta=0.1",
+                    "contact.restitution=",
+                    "--set",
+                    "contact.normal_damping_ratio=0.1",
+                    "--set",
+                    "contact.shear_damping_ratio=0.1",
                     "--set",
                     "shear.target_strain_pct=0.05",
                     "--set",

@@ -41,7 +41,7 @@ pub(crate) fn effects(args: EffectsArgs) -> Result<()> {
                 let names: BTreeMap<String, f64> = BTreeMap::new();
                 println!(
                     "  calibration knob over the scenario keys: {}",
-                    i.overrides(&names).join(", ")
+                    i.in_words(&names)
                 );
             } else if i.params.is_empty() {
                 println!("  switch: [effects.{}] enabled = true", i.name);

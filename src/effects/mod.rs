@@ -3,13 +3,13 @@
 //! Every effect, built in or a user's own, implements [`Effect`] and is listed in a
 //! [`Catalogue`]. A catalogue entry is one of two kinds:
 //! - a **runtime effect** (glue, rotation lock, compliance, drive friction, friction
-//!   schedule, viscous damping, a user's effect): a scenario switches it on in its
+//!   schedule, ring-to-ring friction, a user's effect): a scenario switches it on in its
 //!   `[effects]` table (`[effects.vertical_compliance] stiffness_n_m = 1e7`);
 //! - a **calibration knob** over scenario keys (cap friction, ring friction, rolling
-//!   resistance, end rings): the physical parameter has one name, its scenario key
-//!   (`device.cap_friction`), which a scenario sets itself; the catalogue entry is how
-//!   diagnose probes it and calibrate fits it ([`EffectInfo::keys`]). Writing a knob in
-//!   `[effects]` is an error that names its key.
+//!   resistance, end rings, the contact dashpots): the physical parameter has one name, its
+//!   scenario key (`device.cap_friction`), which a scenario sets itself; the catalogue entry
+//!   is how diagnose probes it and calibrate fits it ([`EffectInfo::keys`]). Writing a knob
+//!   in `[effects]` is an error that names its key.
 //!
 //! `sheardem effects` prints the catalogue.
 //!
@@ -22,6 +22,8 @@
 //!
 //! Each parameter has a unit, a default that leaves the model as it was, and a range.
 mod catalogue;
+mod knobs;
+mod runtime;
 
 pub use catalogue::builtin;
 
@@ -140,6 +142,8 @@ pub enum KnobValue {
     Whole(&'static str),
     /// This TOML value, whatever the parameter.
     Fixed(&'static str),
+    /// The key removed, whatever the parameter (a key the knob's own keys exclude).
+    Remove,
 }
 
 impl EffectInfo {
@@ -163,8 +167,28 @@ impl EffectInfo {
                     None => format!("{}=<{p}>", k.key),
                 },
                 KnobValue::Fixed(v) => format!("{}={v}", k.key),
+                KnobValue::Remove => format!("{}=", k.key),
             })
             .collect()
+    }
+
+    /// The knob's keys at `params` as a sentence for a scenario file
+    /// (`device.cap_friction = 0.4`, `remove contact.restitution`).
+    pub fn in_words(&self, params: &BTreeMap<String, f64>) -> String {
+        let (removed, written): (Vec<String>, Vec<String>) = self
+            .overrides(params)
+            .into_iter()
+            .partition(|o| o.ends_with('='));
+        let mut words = Vec::new();
+        if !removed.is_empty() {
+            let keys: Vec<&str> = removed.iter().map(|o| o.trim_end_matches('=')).collect();
+            words.push(format!("remove {}", keys.join(" and ")));
+        }
+        if !written.is_empty() {
+            let keys: Vec<String> = written.iter().map(|o| o.replacen('=', " = ", 1)).collect();
+            words.push(format!("write {}", keys.join(" and ")));
+        }
+        words.join(", ")
     }
 }
 
@@ -266,14 +290,10 @@ impl Catalogue {
                         Some((k.clone(), x))
                     })
                     .collect();
-                let keys = info.overrides(&given);
                 bail!(
-                    "effects.{name} is not an effect but a scenario key: write {} in the scenario (on the command line, --set {}); diagnose and calibrate still probe and fit it as `{name}`",
-                    keys.iter()
-                        .map(|o| o.replacen('=', " = ", 1))
-                        .collect::<Vec<_>>()
-                        .join(" and "),
-                    keys.join(" --set ")
+                    "effects.{name} is not an effect but a scenario key: {} in the scenario (on the command line, --set {}); diagnose and calibrate still probe and fit it as `{name}`",
+                    info.in_words(&given),
+                    info.overrides(&given).join(" --set ")
                 );
             }
             if let Some(e) = self.make(name, &table)? {

@@ -260,17 +260,8 @@ mod tests {
                 rolling: rolling.into(),
                 ..ContactSpec::default()
             };
-            let mut world = World {
-                particles: p,
-                walls: Default::default(),
-                interactions: spec.interactions(&[steel], &[]).unwrap(),
-                gravity: Vec3::zeros(),
-                dt: 1e-7,
-                time: 0.0,
-                steps: 0,
-                local_damping: 0.0,
-                glue_velocity: Vec::new(),
-            };
+            let interactions = spec.interactions(&[steel], &[]).unwrap();
+            let mut world = World::new(p, Default::default(), interactions, 1e-7);
             let mut engine = Engine::new(BroadPhaseKind::Parry, 1e-3);
             // a few steps, so that the shear spring and the rolling moment have history
             for _ in 0..20 {

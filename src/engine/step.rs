@@ -44,6 +44,36 @@ pub trait StepHook {
 
 impl StepHook for () {}
 
+impl World {
+    /// A world at time zero: no gravity, no local damping, no glue groups.
+    pub fn new(particles: Particles, walls: WallSet, interactions: Interactions, dt: f64) -> Self {
+        Self {
+            particles,
+            walls,
+            interactions,
+            gravity: Vec3::zeros(),
+            dt,
+            time: 0.0,
+            steps: 0,
+            local_damping: 0.0,
+            glue_velocity: Vec::new(),
+        }
+    }
+
+    /// The same world under gravitational acceleration `g` (m/s^2).
+    pub fn with_gravity(self, gravity: Vec3) -> Self {
+        Self { gravity, ..self }
+    }
+
+    /// The same world with PFC local damping `alpha`.
+    pub fn with_local_damping(self, local_damping: f64) -> Self {
+        Self {
+            local_damping,
+            ..self
+        }
+    }
+}
+
 /// Steps between two runaway checks.
 pub const GUARD_INTERVAL: u64 = 16;
 

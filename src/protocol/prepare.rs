@@ -200,21 +200,10 @@ impl Stages {
             ) as usize;
             p.mu_r[i] = 0.0;
         }
-        let world = World {
-            particles: p,
-            walls,
-            interactions: self.interactions(
-                0.0,
-                false,
-                self.sc.preparation.expansion_part_friction,
-            )?,
-            gravity: Vec3::zeros(),
-            dt: self.sc.simulation.dt_s,
-            time: 0.0,
-            steps: 0,
-            local_damping: self.sc.preparation.local_damping,
-            glue_velocity: Vec::new(),
-        };
+        let interactions =
+            self.interactions(0.0, false, self.sc.preparation.expansion_part_friction)?;
+        let world = World::new(p, walls, interactions, self.sc.simulation.dt_s)
+            .with_local_damping(self.sc.preparation.local_damping);
         Ok((world, device))
     }
 }

@@ -169,17 +169,9 @@ impl FreeScenario {
         ))?;
         let skin = s.skin(particles.radius.iter().copied());
         Ok(FreeProblem {
-            world: World {
-                particles,
-                walls,
-                interactions,
-                gravity: s.gravity(Kind::Free),
-                dt: s.dt_s,
-                time: 0.0,
-                steps: 0,
-                local_damping: s.local_damping.unwrap_or(0.0),
-                glue_velocity: Vec::new(),
-            },
+            world: World::new(particles, walls, interactions, s.dt_s)
+                .with_gravity(s.gravity(Kind::Free))
+                .with_local_damping(s.local_damping.unwrap_or(0.0)),
             broadphase: s.broadphase_kind(),
             skin,
             guard: s.guard()?,

@@ -74,12 +74,17 @@ pub fn parse(text: &str, path: &Path, overrides: &[String]) -> Result<Scenario> 
 }
 
 /// Apply `KEY=VALUE` where KEY is a dotted TOML path (array elements by index) and VALUE is a
-/// TOML value (a bare word is taken as a string).
+/// TOML value (a bare word is taken as a string). `KEY=` with nothing after the `=` removes
+/// the key, so that its default applies (`contact.restitution=` before giving the damping
+/// ratios, which it excludes).
 pub fn apply_override(root: &mut toml::Table, spec: &str) -> Result<()> {
     let (key, raw) = spec
         .split_once('=')
         .ok_or_else(|| input_error!("expected KEY=VALUE, for example shear.velocity_m_s=0.01"))?;
     let key = key.trim();
+    if raw.trim().is_empty() {
+        return remove_key(root, key);
+    }
     let value: toml::Value = match toml::from_str::<toml::Table>(&format!("v = {}", raw.trim())) {
         Ok(mut t) => t.remove("v").unwrap(),
         Err(_) => toml::Value::String(raw.trim().to_string()),
@@ -126,6 +131,25 @@ pub fn apply_override(root: &mut toml::Table, spec: &str) -> Result<()> {
     Ok(())
 }
 
+/// Remove a dotted key (no error when it is absent: the default applies either way).
+fn remove_key(root: &mut toml::Table, key: &str) -> Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        bail!("empty component in key `{key}`");
+    }
+    let (last, path) = parts.split_last().expect("split gives one part at least");
+    let mut cur = root;
+    for part in path {
+        match cur.get_mut(*part) {
+            Some(toml::Value::Table(t)) => cur = t,
+            Some(_) => bail!("`{key}`: `{part}` is not a table, so no key below it can be removed"),
+            None => return Ok(()),
+        }
+    }
+    cur.remove(*last);
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -142,5 +166,19 @@ mod tests {
         assert_eq!(t["f"]["g"].as_str(), Some("hello"));
         assert!(apply_override(&mut t, "d.7.e=1").is_err());
         assert!(apply_override(&mut t, "nokey").is_err());
+    }
+
+    #[test]
+    fn an_empty_value_removes_the_key() {
+        let mut t: toml::Table = toml::from_str("[b]\nc = 2.0\nd = 1\n").unwrap();
+        apply_override(&mut t, "b.c=").unwrap();
+        assert!(t["b"].get("c").is_none());
+        assert_eq!(t["b"]["d"].as_integer(), Some(1));
+        apply_override(&mut t, "x.y= ").unwrap();
+        assert!(
+            t.get("x").is_none(),
+            "removing an absent key creates nothing"
+        );
+        assert!(apply_override(&mut t, "b.d.e=").is_err());
     }
 }

@@ -308,16 +308,25 @@ struct CalibrateArgs {
     /// Effect to add and fit (see `sheardem effects`).
     #[arg(long = "with")]
     with: String,
-    /// Start value of the parameter (e.g. diagnose's estimate).
+    /// Start value of the parameter.
     #[arg(long)]
     start: Option<f64>,
-    /// Runs of the search.
+    /// Start from this diagnosis' estimate of the effect (a diagnose.json); without --start
+    /// or --from, a diagnose.json in the output directory is used when there is one.
+    #[arg(long, value_name = "DIAGNOSE.json")]
+    from: Option<PathBuf>,
+    /// Points of the search (each run on every packing), besides the surrogate's minimum.
     #[arg(long, default_value_t = 8)]
     iterations: usize,
-    /// Runs of each round of the search (at least 2): on a cluster, as many as it has slots.
-    /// The points tried depend on it, not on the executor or the threads.
+    /// Points of each round of the search (at least 2): on a cluster, as many as it has
+    /// slots over the packings. The points tried depend on it, not on the executor or the
+    /// threads.
     #[arg(long, default_value_t = 2)]
     batch: usize,
+    /// Packings every point runs on (the model's and the ones diagnose measures its scatter
+    /// with): the error is their mean, the interval comes from their spread.
+    #[arg(long, default_value_t = sheardem::lab::calibrate::DEFAULT_PACKINGS)]
+    packings: usize,
 }
 
 /// Arguments of `sheardem report`.

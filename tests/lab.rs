@@ -219,13 +219,24 @@ fn calibrate_fits_a_friction_from_the_command_line() {
         c["error_after"].as_f64().unwrap(),
     );
     assert!(after < 0.6 * before, "error {before} -> {after}");
-    assert_eq!(
-        c["history"].as_array().unwrap().len(),
-        5,
-        "baseline + 4 runs"
+    // the baseline, 4 points and the surrogate's minimum unless it was one of them, each on
+    // three packings
+    let history = c["history"].as_array().unwrap();
+    assert!(
+        (5..=6).contains(&history.len()),
+        "baseline + 4 points (+ 1): {}",
+        history.len()
     );
+    assert!(history
+        .iter()
+        .all(|h| h["errors"].as_array().unwrap().len() == 3));
+    let [lo, hi] = [0, 1].map(|i| c["interval"]["mu"][i].as_f64().unwrap());
+    assert!(lo < hi, "interval {lo} .. {hi}");
     let fitted = c["params"]["mu"].as_f64().unwrap();
-    eprintln!("ring friction 0.2 hidden: fitted {fitted:.4}, error {before:.4} -> {after:.4}");
+    eprintln!(
+        "ring friction 0.2 hidden: fitted {fitted:.4} (interval {lo:.4} .. {hi:.4}), error {before:.4} -> {after:.4}"
+    );
+    assert!(lo <= fitted && fitted <= hi);
     // this loose box liquefies by 0.6 % and its error jumps with the friction (the tutorial
     // shows 0.14, 0.04, 0.23 at 0.111, 0.124, 0.136), so the fit is only asked to stay in
     // the range of a rough wall; the lab box's suite asks 25 % of the effects it hides
@@ -252,7 +263,11 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     let html = std::fs::read_to_string(cal.join("report.html")).unwrap();
     let figs = crate::report::figures(&html);
     let hist = &figs["error-history"];
-    assert_eq!(hist["data-points"], "10", "{hist:?}");
+    assert_eq!(
+        hist["data-points"],
+        (2 * history.len()).to_string(),
+        "{hist:?}"
+    );
     let lowest: f64 = hist["data-y-min"].parse().unwrap();
     assert!(
         (lowest - after).abs() <= 1e-9 * after,
@@ -305,10 +320,12 @@ struct Hidden {
 
 /// The bar for several catalogued effects at once, on the small dense lab box: for
 /// each, measurements from another packing (seed + 1000) with 1.5 % noise and the effect
-/// hidden at a value drawn by a seeded generator; diagnose must rank it first, calibrate
-/// (from diagnose's estimate) must recover it within 25 %, cut the error at least 3 x and end
-/// within 1.5 x of the floor (the true model on the model's own packing against the same
-/// data). Measurements with nothing hidden must not be claimed by any effect. Measurements
+/// hidden at a value drawn by a seeded generator; diagnose must rank it first (or name it
+/// beside the first in a pair its ensemble cannot tell apart), calibrate (from diagnose's
+/// estimate, on three packings) must put the truth inside its 90 % interval, at least halve
+/// the ensemble's error and end within 1.5 x of the floor (the true model on the same
+/// packings against the same data). Measurements with nothing hidden must not be claimed by
+/// any effect. `lab_draw.rs` asks the same of packings and values drawn at random. Measurements
 /// of a user's effect (`examples/load_cell_crosstalk.rs`: the vertical load cell picks up
 /// the shear force, coefficient 1) must not be claimed by the built-in catalogue, and once
 /// the effect is registered diagnose must rank it first and calibrate bring the error down.
@@ -320,14 +337,10 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     use rayon::prelude::*;
     use sheardem::lab::{calibrate, diagnose, probe::Study};
     use sheardem::protocol::progress::Progress;
-    use sheardem::scenario::{self, Scenario};
     let t = tmp();
     let path = root().join("scenarios/quick/shear_box/lab-box.toml");
     let dir = path.parent().unwrap().to_path_buf();
-    let load = |set: &[String]| match scenario::load(&path, set).unwrap() {
-        Scenario::Shear(s) => *s,
-        _ => unreachable!(),
-    };
+    let load = |set: &[String]| load_shear(&path, set);
     let suite = [
         Hidden {
             effect: "rolling_resistance",
@@ -403,7 +416,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     )
     .unwrap();
     let mut table = vec![
-        "effect | truth | rank | explained | estimate | fitted | error before -> after | floor"
+        "effect | truth | rank | explained | estimate | fitted [interval] | ensemble error before -> after | floor"
             .to_string(),
     ];
     let mut failed = Vec::new();
@@ -422,20 +435,41 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         } else {
             std::collections::BTreeMap::from([(h.param.to_string(), *truth)])
         };
-        let floor = s.score(Some(h.effect), &params, "floor").unwrap().error;
+        // the floor: the true model on calibrate's ensemble of packings
+        let floors: Vec<f64> = s
+            .score_ensemble(Some(h.effect), &params, c.packings.len(), "floor")
+            .into_iter()
+            .map(|r| r.unwrap().error)
+            .collect();
+        let floor = floors.iter().sum::<f64>() / floors.len() as f64;
+        let inside = c
+            .interval
+            .get(h.param)
+            .map(|[lo, hi]| lo <= truth && truth <= hi);
         table.push(format!(
-            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | {fitted:.4e} | {:.4} -> {:.4} | {floor:.4}",
+            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | {fitted:.4e} {} | {:.4} -> {:.4} | {floor:.4}",
             h.effect,
             d.ranking[0].effect,
             me.explained,
             estimate.unwrap_or(f64::NAN),
+            match c.interval.get(h.param) {
+                Some([lo, hi]) => format!("[{lo:.4e}, {hi:.4e}]"),
+                None => String::new(),
+            },
             c.error_before,
             c.error_after
         ));
-        let recovered = h.param.is_empty() || (fitted / truth - 1.0).abs() < 0.25;
-        if rank != 1
-            || !recovered
-            || c.error_before < 3.0 * c.error_after
+        // first, or named beside the first in a pair the ensemble cannot tell apart
+        let named = rank == 1
+            || d.ensemble
+                .undecided
+                .iter()
+                .any(|p| p[0] == d.ranking[0].effect && p[1] == h.effect);
+        // the bar: named, the truth inside the interval, the ensemble's error within
+        // 1.5 x of the true model's on the same packings (and at least halved)
+        if !named
+            || inside == Some(false)
+            || c.error_before < 2.0 * c.error_after
             || c.error_after > 1.5 * floor
         {
             failed.push(h.effect);
@@ -566,13 +600,22 @@ fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() 
         "--quiet",
     ]);
     let c: serde_json::Value = serde_json::from_str(&json).unwrap();
+    // the model's packing is the first of calibrate's ensemble and diagnose's baseline
     let (before, after) = (
-        c["error_before"].as_f64().unwrap(),
-        c["error_after"].as_f64().unwrap(),
+        c["model_error_before"].as_f64().unwrap(),
+        c["model_error_after"].as_f64().unwrap(),
     );
     assert!(
         (before - baseline).abs() <= 1e-12 * baseline,
         "{before} vs {baseline}"
+    );
+    let (mean_before, mean_after) = (
+        c["error_before"].as_f64().unwrap(),
+        c["error_after"].as_f64().unwrap(),
+    );
+    assert!(
+        mean_before >= 3.0 * mean_after,
+        "ensemble error {mean_before} -> {mean_after}"
     );
     assert!(before >= 3.0 * after, "error {before} -> {after}");
     // the next run starts from the calibrated scenario: run as it is written, it is the true

@@ -10,6 +10,7 @@ mod free_form;
 mod fuzz;
 mod guard;
 mod lab;
+mod lab_draw;
 mod measure;
 mod protocol;
 mod report;

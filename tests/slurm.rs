@@ -364,9 +364,15 @@ fn a_calibration_through_slurm_equals_the_local_one() {
         &on_slurm,
     ));
     let cluster = w.as_object_mut().unwrap().remove("cluster").unwrap();
-    // the baseline and two rounds of three: three job arrays
-    assert_eq!(cluster["jobs"].as_array().unwrap().len(), 3, "{cluster}");
-    assert_eq!(v["history"].as_array().unwrap().len(), 7, "{v}");
+    // the baseline, two rounds of three and the surrogate's minimum unless it was tried:
+    // a job array each
+    let history = v["history"].as_array().unwrap().len();
+    assert!(history == 7 || history == 8, "{v}");
+    assert_eq!(
+        cluster["jobs"].as_array().unwrap().len(),
+        history - 4,
+        "{cluster}"
+    );
     v.as_object_mut().unwrap().remove("cluster");
     assert_eq!(
         v, w,

@@ -7,7 +7,6 @@ use sheardem::lab::measured::{parse, Measured, Metadata};
 use sheardem::lab::probe::Study;
 use sheardem::lab::{calibrate, diagnose};
 use sheardem::protocol::progress::Progress;
-use sheardem::scenario::{self, Scenario};
 use std::collections::BTreeMap;
 use std::path::Path;
 
@@ -26,10 +25,7 @@ fn measured() -> Measured {
 
 fn load(path: &Path, set: &[&str]) -> sheardem::scenario::shear::ShearScenario {
     let set: Vec<String> = set.iter().map(|s| s.to_string()).collect();
-    match scenario::load(path, &set).unwrap() {
-        Scenario::Shear(s) => *s,
-        _ => unreachable!(),
-    }
+    load_shear(path, &set)
 }
 
 #[test]

@@ -163,36 +163,38 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         lab,
         with,
         start,
+        from,
         iterations,
         batch,
+        packings,
     } = args;
     let json = lab.voice.json;
     let study = study(&lab, "calibrate")?;
-    let c = sheardem::lab::calibrate::calibrate_batched(
-        &study,
-        &with,
+    let start = start_value(&with, start, from.as_deref(), &study.work, json)?;
+    let options = sheardem::lab::calibrate::Options {
         start,
         iterations,
         batch,
-        |it| {
-            if !json {
-                let p: Vec<String> = it
-                    .params
-                    .iter()
-                    .map(|(k, v)| format!("{k} = {v:.4}"))
-                    .collect();
-                let label = if p.is_empty() {
-                    "(as it is)".to_string()
-                } else {
-                    p.join(", ")
-                };
-                match &it.failed {
-                    Some(why) => println!("  {label:<30} failed: {why}"),
-                    None => println!("  {label:<30} error {:.4}", it.error),
-                }
+        packings,
+    };
+    let c = sheardem::lab::calibrate::calibrate_with(&study, &with, options, |it| {
+        if !json {
+            let p: Vec<String> = it
+                .params
+                .iter()
+                .map(|(k, v)| format!("{k} = {v:.4}"))
+                .collect();
+            let label = if p.is_empty() {
+                "(as it is)".to_string()
+            } else {
+                p.join(", ")
+            };
+            match &it.failed {
+                Some(why) => println!("  {label:<30} failed: {why}"),
+                None => println!("  {label:<30} error {:.4}", it.error),
             }
-        },
-    )?;
+        }
+    })?;
     sheardem::output::write_atomic(
         &study.work.join("calibrate.json"),
         serde_json::to_string_pretty(&c)?.as_bytes(),
@@ -209,14 +211,72 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
             .map(|(k, v)| format!("{k} = {v:.4}"))
             .collect();
         println!(
-            "{}: {} -> error {:.4} -> {:.4}",
+            "{}: {} -> error {:.4} -> {:.4} (mean over {} packings)",
             c.effect,
             p.join(", "),
             c.error_before,
-            c.error_after
+            c.error_after,
+            c.packings.len()
         );
+        for (k, [lo, hi]) in &c.interval {
+            println!(
+                "  {k}: 90 % interval for another packing {lo:.4} to {hi:.4} (the packings' own estimates {:?})",
+                c.by_packing[k].iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>()
+            );
+        }
+        for l in &c.left_out {
+            println!("  left out of the ensemble (the scenario as it is failed on it): {l}");
+        }
     }
     Ok(())
+}
+
+/// Where the search starts: `--start`, or the estimate of `effect` in a diagnosis (`--from`
+/// FILE, or the `diagnose.json` of a diagnosis made into the same output directory).
+fn start_value(
+    effect: &str,
+    start: Option<f64>,
+    from: Option<&Path>,
+    work: &Path,
+    quiet: bool,
+) -> Result<Option<f64>> {
+    if start.is_some() && from.is_some() {
+        bail!("give --start or --from, not both");
+    }
+    let (file, explicit) = match from {
+        Some(f) => (f.to_path_buf(), true),
+        None => (work.join("diagnose.json"), false),
+    };
+    if start.is_some() || (!explicit && !file.is_file()) {
+        return Ok(start);
+    }
+    let text = std::fs::read_to_string(&file)
+        .with_context(|| format!("--from {}: cannot read it", file.display()))?;
+    let d: serde_json::Value = serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a diagnose.json", file.display()))?;
+    let ranking = d["ranking"]
+        .as_array()
+        .with_context(|| format!("{}: not a diagnose.json (no ranking)", file.display()))?;
+    let Some(entry) = ranking.iter().find(|r| r["effect"] == effect) else {
+        if explicit {
+            bail!(
+                "--from {}: the diagnosis did not probe {effect}",
+                file.display()
+            );
+        }
+        return Ok(None);
+    };
+    let value = entry["estimate"]
+        .as_object()
+        .and_then(|m| m.values().next())
+        .and_then(|v| v.as_f64());
+    if let (Some(v), false) = (value, quiet) {
+        println!(
+            "  starting from the diagnosis' estimate {v:.4} ({})",
+            file.display()
+        );
+    }
+    Ok(value)
 }
 
 /// Load a scenario and measurements and consolidate the model once.

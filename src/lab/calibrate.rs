@@ -1,26 +1,37 @@
-//! Fit an effect's parameter to the measurements.
+//! Fit an effect's parameter to the measurements, on an ensemble of packings.
 //!
-//! One-parameter effects are fitted on a bounded interval (the catalogue's range, narrowed to
-//! four times the probe value, or around a start value such as diagnose's estimate) by
-//! refinement around the best point, two runs a round in parallel (more with
-//! [`calibrate_batched`], for a cluster): the start value and the middle of its wider side
-//! (the thirds of the interval without a start) first, then the midpoints between the best
-//! point and its neighbours, halving the spacing every round. Switches are compared on
-//! against off. Every evaluation is a run and appears in the history with its error.
+//! The laboratory's specimen is another packing than any the model runs, and a small
+//! specimen's response differs between packings as much as an effect does. So every point
+//! the search tries runs on `packings` packings (the model's and the ones diagnose measures
+//! the scatter with, the same for every point, so that two points differ by the parameter
+//! only), and its error is the ensemble's mean. The search refines around the best point on
+//! a bounded interval (the catalogue's range, narrowed to a few times the probe value, or
+//! around a start value such as diagnose's estimate), `batch` points a round. Then a
+//! quadratic surrogate through the evaluated points near the best gives the estimate, which
+//! runs once more on the ensemble; the same surrogate through each packing's own errors gives
+//! that packing's estimate, and their spread gives a 90 % prediction interval for the
+//! parameter of one more packing, which the laboratory's specimen is. Switches are compared
+//! on against off on the ensemble. Every evaluation is in the history with its errors.
+use super::parabola::surrogate_minimum;
 use super::probe::{ClusterLog, Study, StudyRun};
 use crate::effects::{EffectInfo, Param};
 use crate::error::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
+/// Packings a calibration runs every point on, unless told otherwise.
+pub const DEFAULT_PACKINGS: usize = 3;
+
 /// One evaluated parameter set.
 #[derive(Debug, Clone, Serialize)]
 pub struct Iteration {
     /// Parameters.
     pub params: BTreeMap<String, f64>,
-    /// Error (infinite, null in JSON, for a run that failed).
+    /// Mean error over the ensemble's packings (infinite, null in JSON, when a run failed).
     pub error: f64,
-    /// Why the run failed, if it did: the search goes on without it.
+    /// Error on each packing of the ensemble, in the order of [`Calibration::packings`].
+    pub errors: Vec<f64>,
+    /// Why a run failed, if one did: the search goes on without the point.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failed: Option<String>,
 }
@@ -32,10 +43,25 @@ pub struct Calibration {
     pub effect: String,
     /// Best parameters.
     pub params: BTreeMap<String, f64>,
-    /// Error without the effect.
+    /// A 90 % prediction interval of each parameter for another packing (the laboratory's
+    /// specimen), from the spread of the packings' own estimates.
+    pub interval: BTreeMap<String, [f64; 2]>,
+    /// Each packing's own estimate of each parameter.
+    pub by_packing: BTreeMap<String, Vec<f64>>,
+    /// Mean error over the ensemble without the effect.
     pub error_before: f64,
-    /// Error with the best parameters.
+    /// Mean error over the ensemble with the best parameters.
     pub error_after: f64,
+    /// Error on the model's packing alone without the effect (diagnose's baseline).
+    pub model_error_before: f64,
+    /// Error on the model's packing alone with the best parameters (the calibrated
+    /// scenario's run).
+    pub model_error_after: f64,
+    /// The ensemble's packing seeds (the model's first).
+    pub packings: Vec<u64>,
+    /// Packings left out of the ensemble because the scenario as it is failed on them.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub left_out: Vec<String>,
     /// Every evaluation in order.
     pub history: Vec<Iteration>,
     /// What the runs on a cluster went through (absent for local runs).
@@ -43,7 +69,32 @@ pub struct Calibration {
     pub cluster: Option<ClusterLog>,
 }
 
-/// Calibrate `effect`, two runs a round; `report` is called after every evaluation.
+/// How a calibration searches.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Options {
+    /// Start value of the parameter (diagnose's estimate).
+    pub start: Option<f64>,
+    /// Points the search tries (each on every packing), besides the surrogate's minimum.
+    pub iterations: usize,
+    /// Points a round (at least 2): on a cluster, as many as it has slots over the packings.
+    pub batch: usize,
+    /// Packings of the ensemble (at least 1).
+    pub packings: usize,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self {
+            start: None,
+            iterations: 8,
+            batch: 2,
+            packings: DEFAULT_PACKINGS,
+        }
+    }
+}
+
+/// Calibrate `effect` with the default search from `start`; `report` is called after every
+/// evaluation.
 pub fn calibrate(
     study: &Study,
     effect: &str,
@@ -51,105 +102,374 @@ pub fn calibrate(
     iterations: usize,
     report: impl FnMut(&Iteration),
 ) -> Result<Calibration> {
-    calibrate_batched(study, effect, start, iterations, 2, report)
+    let options = Options {
+        start,
+        iterations,
+        ..Options::default()
+    };
+    calibrate_with(study, effect, options, report)
 }
 
-/// [`calibrate`] with `batch` runs a round (at least 2): a cluster with N slots evaluates N
-/// points of the bracket at once, the first round spread over it, every later round on both
-/// sides of the best point so far.
-pub fn calibrate_batched(
+/// The ensemble's runs of one point: the model's packing first.
+struct Ensemble<'a> {
+    study: &'a Study,
+    effect: &'a str,
+    info: &'a EffectInfo,
+    seeds: Vec<u64>,
+}
+
+impl Ensemble<'_> {
+    /// The scenario as it is on every packing.
+    fn before(&self) -> Iteration {
+        self.eval(&[None], 0, true).pop().expect("one point")
+    }
+
+    /// The runs of the points `xs` (`None`: a switch on; with `as_is`, the scenario as it
+    /// is), every point on every packing, in one batch; the points' iterations in order.
+    fn eval(&self, xs: &[Option<f64>], n0: usize, as_is: bool) -> Vec<Iteration> {
+        let model = self.study.model_seed();
+        let mut runs = Vec::new();
+        for (i, x) in xs.iter().enumerate() {
+            for &seed in &self.seeds {
+                let other = (seed != model).then_some(seed);
+                runs.push(match (x, self.info.params.first()) {
+                    _ if as_is => match other {
+                        None => StudyRun::AsIs {
+                            tag: "calibrate-before".into(),
+                        },
+                        Some(seed) => StudyRun::Packing { seed },
+                    },
+                    (x, p) => StudyRun::Probe {
+                        effect: self.effect.into(),
+                        params: match (x, p) {
+                            (Some(x), Some(p)) => BTreeMap::from([(p.name.to_string(), *x)]),
+                            _ => BTreeMap::new(),
+                        },
+                        tag: match other {
+                            None => format!("calibrate-{:02}", n0 + i),
+                            Some(s) => format!("calibrate-{:02}-packing-{s}", n0 + i),
+                        },
+                        seed: other,
+                    },
+                });
+            }
+        }
+        let mut scored = self.study.run_batch(&runs).into_iter();
+        xs.iter()
+            .map(|x| {
+                let mut errors = Vec::new();
+                let mut failed = None;
+                for _ in &self.seeds {
+                    match scored.next().expect("one result a run") {
+                        Ok(s) => errors.push(s.error),
+                        Err(e) => {
+                            errors.push(f64::INFINITY);
+                            failed.get_or_insert(format!("{e:#}"));
+                        }
+                    }
+                }
+                let params = match (x, self.info.params.first()) {
+                    (Some(x), Some(p)) => BTreeMap::from([(p.name.to_string(), *x)]),
+                    _ => BTreeMap::new(),
+                };
+                let error = errors.iter().sum::<f64>() / errors.len() as f64;
+                Iteration {
+                    params,
+                    error,
+                    errors,
+                    failed,
+                }
+            })
+            .collect()
+    }
+}
+
+/// Calibrate `effect` as `options` say; `report` is called after every evaluation.
+pub fn calibrate_with(
     study: &Study,
     effect: &str,
-    start: Option<f64>,
-    iterations: usize,
-    batch: usize,
+    options: Options,
     mut report: impl FnMut(&Iteration),
 ) -> Result<Calibration> {
-    let batch = batch.max(2);
+    let batch = options.batch.max(2);
     let info = calibrated_effect(study, effect)?;
-    let before = StudyRun::AsIs {
-        tag: "calibrate-before".into(),
+    if options.packings == 0 {
+        bail!("--packings 0: a calibration runs every point on one packing at least");
+    }
+    let mut ens = Ensemble {
+        study,
+        effect,
+        info: &info,
+        seeds: study.ensemble_seeds(options.packings),
     };
-    let base = study
-        .run_batch(std::slice::from_ref(&before))
-        .pop()
-        .expect("one run, one result")?;
-    let mut history = vec![Iteration {
-        params: BTreeMap::new(),
-        error: base.error,
+    // the scenario as it is on every packing: a packing it fails on leaves the ensemble
+    let before = ens.before();
+    if !before.errors[0].is_finite() {
+        bail!(
+            "the run without {effect} on the model's packing failed: {}",
+            before.failed.unwrap_or_default()
+        );
+    }
+    let keep: Vec<bool> = before.errors.iter().map(|e| e.is_finite()).collect();
+    let left_out: Vec<String> = ens
+        .seeds
+        .iter()
+        .zip(&keep)
+        .filter(|(_, k)| !**k)
+        .map(|(s, _)| format!("packing-{s}"))
+        .collect();
+    ens.seeds = ens
+        .seeds
+        .iter()
+        .zip(&keep)
+        .filter(|k| *k.1)
+        .map(|k| *k.0)
+        .collect();
+    let errors: Vec<f64> = before
+        .errors
+        .iter()
+        .copied()
+        .filter(|e| e.is_finite())
+        .collect();
+    let first = Iteration {
+        error: errors.iter().sum::<f64>() / errors.len() as f64,
+        errors,
         failed: None,
-    }];
-    report(&history[0]);
-    // runs of one round go in parallel; they enter the history in order
-    let mut eval = |xs: &[Option<f64>], history: &mut Vec<Iteration>| -> Result<Vec<f64>> {
-        let n0 = history.len();
-        let params: Vec<BTreeMap<String, f64>> = xs
-            .iter()
-            .map(|x| {
-                let mut m = BTreeMap::new();
-                if let (Some(x), Some(p)) = (x, info.params.first()) {
-                    m.insert(p.name.to_string(), *x);
-                }
-                m
-            })
-            .collect();
-        let runs: Vec<StudyRun> = params
-            .iter()
-            .enumerate()
-            .map(|(i, m)| StudyRun::Probe {
-                effect: effect.into(),
-                params: m.clone(),
-                tag: format!("calibrate-{:02}", n0 + i),
-            })
-            .collect();
-        let scored: Vec<Result<f64>> = study
-            .run_batch(&runs)
-            .into_iter()
-            .map(|r| r.map(|s| s.error))
-            .collect();
-        let mut out = Vec::new();
-        for (m, e) in params.into_iter().zip(scored) {
-            let (error, failed) = match e {
-                Ok(e) => (e, None),
-                Err(e) => (f64::INFINITY, Some(format!("{e:#}"))),
-            };
-            let it = Iteration {
-                params: m,
-                error,
-                failed,
-            };
-            report(&it);
-            out.push(it.error);
-            history.push(it);
-        }
-        Ok(out)
+        params: BTreeMap::new(),
     };
+    report(&first);
+    let mut history = vec![first];
     let Some(p) = info.params.first() else {
-        eval(&[None], &mut history)?;
-        return finish(effect, history, study.cluster_log());
+        let on = ens.eval(&[None], 1, false).pop().expect("one point");
+        report(&on);
+        history.push(on);
+        return finish(effect, &ens, history, left_out, None);
     };
-    let (lo, hi, log) = bracket(p, start);
+    let (lo, hi, log) = bracket(p, options.start);
     let to = |x: f64| if log { x.ln() } else { x };
     let from = |u: f64| if log { u.exp() } else { u };
-    let (lo, hi) = (to(lo), to(hi));
-    // refinement around the best point: the first round tries the thirds of the bracket,
-    // every later round the midpoints between the best point and its neighbours (the
-    // bracket's ends when it has none), two runs at a time
+    let (mut lo, mut hi) = (to(lo), to(hi));
+    // how far the bracket may grow: the parameter's range (on a log scale, down to no end
+    // when the range starts at zero)
+    let lo0 = p.default.unwrap_or(p.min).max(p.min);
+    let floor = if log && lo0 <= 0.0 {
+        f64::NEG_INFINITY
+    } else {
+        to(lo0)
+    };
+    let ceiling = to(p.max);
+    // refinement around the best point: the first round spreads over the bracket, every
+    // later round takes the midpoints between the best point and its neighbours
     let mut tried: Vec<(f64, f64)> = Vec::new();
-    let mut left = iterations.max(1);
+    let mut left = options.iterations.max(1);
     while left > 0 {
         let round: Vec<f64> = if tried.is_empty() {
-            first_round(start.map(to).filter(|u| *u > lo && *u < hi), lo, hi, batch)
+            first_round(
+                options.start.map(to).filter(|u| *u > lo && *u < hi),
+                lo,
+                hi,
+                batch,
+            )
         } else {
             refine_round(&tried, (lo, hi), batch, left)
         };
         let round: Vec<f64> = round.into_iter().take(left).collect();
         let xs: Vec<Option<f64>> = round.iter().map(|u| Some(from(*u))).collect();
-        let errors = eval(&xs, &mut history)?;
+        for (u, it) in round.iter().zip(ens.eval(&xs, history.len(), false)) {
+            report(&it);
+            tried.push((*u, it.error));
+            history.push(it);
+        }
         left -= round.len();
-        tried.extend(round.into_iter().zip(errors));
+        // the best at the bracket's edge: the error has not turned, so the bracket grows
+        // four times its width on that side, within the parameter's range
+        let (lo2, hi2) = grown(&tried, (lo, hi), (floor, ceiling));
+        (lo, hi) = (lo2, hi2);
     }
-    finish(effect, history, study.cluster_log())
+    // the surrogate's minimum runs on the ensemble too, unless it was tried
+    let u_star = surrogate_minimum(&tried, lo, hi);
+    if !tried
+        .iter()
+        .any(|t| (t.0 - u_star).abs() <= 1e-9 * (hi - lo))
+    {
+        let it = ens
+            .eval(&[Some(from(u_star))], history.len(), false)
+            .pop()
+            .expect("one point");
+        report(&it);
+        tried.push((u_star, it.error));
+        history.push(it);
+    }
+    // an estimate at an edge the range goes beyond: the interval stays open on that side
+    let open = grown(&tried, (lo, hi), (floor, ceiling));
+    let spread = Spread {
+        p,
+        lo,
+        hi,
+        log,
+        open: (open.0 < lo, open.1 > hi),
+    };
+    finish(effect, &ens, history, left_out, Some(spread))
+}
+
+/// The bracket `(lo, hi)` grown four times its width beyond the best point of `tried` when
+/// that point is the outermost tried on its side, within `(floor, ceiling)`.
+fn grown(tried: &[(f64, f64)], (lo, hi): (f64, f64), (floor, ceiling): (f64, f64)) -> (f64, f64) {
+    let Some(best) = tried.iter().min_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return (lo, hi);
+    };
+    let width = hi - lo;
+    let top = tried.iter().all(|t| t.0 <= best.0);
+    let bottom = tried.iter().all(|t| t.0 >= best.0);
+    let hi = if top {
+        (lo + 4.0 * width).min(ceiling).max(hi)
+    } else {
+        hi
+    };
+    let lo = if bottom && !top {
+        (hi - 4.0 * width).max(floor).min(lo)
+    } else {
+        lo
+    };
+    (lo, hi)
+}
+
+/// What [`finish`] needs to give a parameter's interval.
+struct Spread<'a> {
+    p: &'a Param,
+    lo: f64,
+    hi: f64,
+    log: bool,
+    /// The estimate sits at the bracket's lower or upper edge and the range goes on: the
+    /// interval reaches the range's end there.
+    open: (bool, bool),
+}
+
+/// Two-sided 90 % Student t quantiles for 1 to 8 degrees of freedom (the normal's beyond).
+const T90: [f64; 8] = [6.314, 2.920, 2.353, 2.132, 2.015, 1.943, 1.895, 1.860];
+
+/// The best point (the surrogate's minimum when it is within the ensemble's standard error of
+/// the best point tried, else the best point tried), the packings' own estimates and the
+/// interval they give. Fails when every point with the effect failed.
+fn finish(
+    effect: &str,
+    ens: &Ensemble,
+    history: Vec<Iteration>,
+    left_out: Vec<String>,
+    spread: Option<Spread>,
+) -> Result<Calibration> {
+    let ok: Vec<&Iteration> = history[1..]
+        .iter()
+        .filter(|it| it.failed.is_none())
+        .collect();
+    let Some(best) = ok
+        .iter()
+        .min_by(|a, b| a.error.total_cmp(&b.error))
+        .copied()
+    else {
+        let why: Vec<String> = history[1..]
+            .iter()
+            .filter_map(|it| it.failed.as_ref().map(|f| format!("{:?}: {f}", it.params)))
+            .collect();
+        bail!("every run with {effect} failed: {}", why.join("; "));
+    };
+    let mut chosen = best;
+    let mut interval = BTreeMap::new();
+    let mut by_packing = BTreeMap::new();
+    if let Some(Spread {
+        p,
+        lo,
+        hi,
+        log,
+        open,
+    }) = spread
+    {
+        let to = |x: f64| if log { x.ln() } else { x };
+        let from = |u: f64| if log { u.exp() } else { u };
+        let u_of = |it: &Iteration| to(it.params[p.name]);
+        let pts: Vec<(f64, f64)> = ok.iter().map(|it| (u_of(it), it.error)).collect();
+        let u_star = surrogate_minimum(&pts, lo, hi);
+        // the standard error of the best point's mean
+        let k = best.errors.len() as f64;
+        let m = best.error;
+        let se =
+            (best.errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (k - 1.0).max(1.0) / k)
+                .sqrt();
+        if let Some(s) = ok
+            .iter()
+            .find(|it| (u_of(it) - u_star).abs() <= 1e-9 * (hi - lo))
+            .filter(|s| s.error <= m + se)
+        {
+            chosen = s;
+        }
+        let own: Vec<f64> = (0..ens.seeds.len())
+            .map(|j| {
+                let pts: Vec<(f64, f64)> = ok.iter().map(|it| (u_of(it), it.errors[j])).collect();
+                surrogate_minimum(&pts, lo, hi)
+            })
+            .collect();
+        let centre = u_of(chosen);
+        let n = own.len() as f64;
+        let mean = own.iter().sum::<f64>() / n;
+        let sd =
+            (own.iter().map(|u| (u - mean) * (u - mean)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
+        let t = T90
+            .get(own.len().saturating_sub(2))
+            .copied()
+            .unwrap_or(1.645);
+        // never narrower than the points tried around the estimate
+        let mut us: Vec<f64> = pts.iter().map(|q| q.0).collect();
+        us.sort_by(f64::total_cmp);
+        let below = us
+            .iter()
+            .rev()
+            .find(|u| **u < centre - 1e-12)
+            .copied()
+            .unwrap_or(lo);
+        let above = us
+            .iter()
+            .find(|u| **u > centre + 1e-12)
+            .copied()
+            .unwrap_or(hi);
+        let grid = 0.5 * (above - centre).min(centre - below).max(0.0);
+        let half = if own.len() > 1 {
+            (t * sd * (1.0 + 1.0 / n).sqrt()).max(grid)
+        } else {
+            f64::INFINITY
+        };
+        let range = |u: f64| from(u).clamp(p.min, p.max);
+        let low = if open.0 {
+            p.default.unwrap_or(p.min).max(p.min)
+        } else {
+            range((centre - half).max(to_lower(p, log)))
+        };
+        let high = if open.1 { p.max } else { range(centre + half) };
+        interval.insert(p.name.to_string(), [low, high]);
+        by_packing.insert(p.name.to_string(), own.into_iter().map(from).collect());
+    }
+    Ok(Calibration {
+        effect: effect.into(),
+        params: chosen.params.clone(),
+        interval,
+        by_packing,
+        error_before: history[0].error,
+        error_after: chosen.error,
+        model_error_before: history[0].errors[0],
+        model_error_after: chosen.errors[0],
+        packings: ens.seeds.clone(),
+        left_out,
+        history: history.clone(),
+        cluster: ens.study.cluster_log(),
+    })
+}
+
+/// The lowest value of a parameter on the search's scale (its log scale has no zero).
+fn to_lower(p: &Param, log: bool) -> f64 {
+    if log {
+        f64::NEG_INFINITY
+    } else {
+        p.min
+    }
 }
 
 /// The effect `--with` names, checked: known, not already in the scenario, at most one
@@ -246,39 +566,23 @@ fn around(l: f64, b: f64, r: f64, batch: usize) -> (Vec<f64>, Vec<f64>) {
     (below, above)
 }
 
-/// The best run with the effect (the history's first entry is the run without it): its
-/// parameters and error, beside the error without the effect. Fails when every run with the
-/// effect failed.
-fn finish(
-    effect: &str,
-    history: Vec<Iteration>,
-    cluster: Option<ClusterLog>,
-) -> Result<Calibration> {
-    let Some(best) = history[1..]
-        .iter()
-        .filter(|it| it.failed.is_none())
-        .min_by(|a, b| a.error.total_cmp(&b.error))
-        .cloned()
-    else {
-        let why: Vec<String> = history[1..]
-            .iter()
-            .filter_map(|it| it.failed.as_ref().map(|f| format!("{:?}: {f}", it.params)))
-            .collect();
-        bail!("every run with {effect} failed: {}", why.join("; "));
-    };
-    Ok(Calibration {
-        effect: effect.into(),
-        params: best.params,
-        error_before: history[0].error,
-        error_after: best.error,
-        history,
-        cluster,
-    })
-}
-
 #[cfg(test)]
 mod tests {
-    use super::{around, first_round};
+    use super::{around, first_round, grown};
+
+    #[test]
+    fn the_bracket_grows_past_a_best_point_at_its_edge_and_only_then() {
+        // best at the top: four widths up, within the ceiling
+        let t = [(10.0, 0.5), (20.0, 0.4), (30.0, 0.3)];
+        assert_eq!(grown(&t, (5.0, 40.0), (0.0, 1e4)), (5.0, 145.0));
+        assert_eq!(grown(&t, (5.0, 40.0), (0.0, 100.0)), (5.0, 100.0));
+        // best at the bottom: four widths down, within the floor
+        let t = [(10.0, 0.2), (20.0, 0.4), (30.0, 0.5)];
+        assert_eq!(grown(&t, (5.0, 40.0), (0.0, 1e4)), (0.0, 40.0));
+        // best inside: the error turned, nothing grows
+        let t = [(10.0, 0.5), (20.0, 0.1), (30.0, 0.3)];
+        assert_eq!(grown(&t, (5.0, 40.0), (0.0, 1e4)), (5.0, 40.0));
+    }
 
     #[test]
     fn two_runs_a_round_keep_the_thirds_and_midpoints_and_more_spread_evenly() {

@@ -9,27 +9,15 @@
 //! by one at a quarter of it). Two more packings of the scenario as it is measure the scatter
 //! between packings, below which no error is explained. Runs go in parallel and share the
 //! consolidated specimen when the effect acts only during shear.
+use super::ensemble::{judge, Judged};
 pub use super::parabola::parabola_through;
-use super::probe::{ClusterLog, Scored, Study, StudyRun};
+use super::probe::{ClusterLog, Scored, Study, StudyRun, PACKING_STRIDE};
+use super::ranking::{rank, ProbeRun};
+pub use super::ranking::{FailedRun, Ranked};
 use crate::effects::EffectInfo;
 use crate::error::{Context, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
-
-/// One ranked effect.
-#[derive(Debug, Clone, Serialize)]
-pub struct Ranked {
-    /// Effect name.
-    pub effect: String,
-    /// Share of the baseline error removed (0..1).
-    pub explained: f64,
-    /// Parameter estimate.
-    pub estimate: BTreeMap<String, f64>,
-    /// Why, in words.
-    pub why: String,
-    /// Best error reached by the probes.
-    pub error: f64,
-}
 
 /// The diagnosis.
 #[derive(Debug, Clone, Serialize)]
@@ -43,8 +31,16 @@ pub struct Diagnosis {
     pub ranking: Vec<Ranked>,
     /// Where the baseline fails, when nothing explains it well.
     pub unexplained: Vec<String>,
+    /// The best candidates judged on the ensemble of packings, and the pairs it cannot tell
+    /// apart.
+    pub ensemble: Judged,
     /// Verdict in words.
     pub verdict: String,
+    /// The quasi-static checks the host (the scenario as it is, on the model's packing)
+    /// fails, as its run reported them: a host that fails them measures its own inertia and
+    /// boundaries beside the effects.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub host_fails: Vec<String>,
     /// Runs that failed, with their errors (a failed scatter packing names its replacement).
     pub failed_runs: Vec<FailedRun>,
     /// Runs taken from an earlier diagnosis in the same output directory.
@@ -54,22 +50,9 @@ pub struct Diagnosis {
     pub cluster: Option<ClusterLog>,
 }
 
-/// A run of the diagnosis that failed.
-#[derive(Debug, Clone, Serialize)]
-pub struct FailedRun {
-    /// Its sub-folder.
-    pub run: String,
-    /// The error.
-    pub error: String,
-    /// The run that took its place (another packing seed), if any.
-    pub replaced_by: Option<String>,
-}
-
-/// Parameters of one probe and its score.
-type ProbeRun = (BTreeMap<String, f64>, Scored);
-
-/// Seed offsets of the two extra packings that measure the scatter between packings.
-const SCATTER_SEEDS: [u64; 2] = [7919, 15838];
+/// Seed offsets of the two extra packings that measure the scatter between packings (the
+/// second and third packings of an ensemble).
+const SCATTER_SEEDS: [u64; 2] = [PACKING_STRIDE, 2 * PACKING_STRIDE];
 
 /// Further packing seeds tried in place of a scatter packing that fails (its seed plus
 /// multiples of this), at most [`REPLACEMENTS`] of them.
@@ -85,6 +68,7 @@ fn probe(effect: &str, params: BTreeMap<String, f64>, tag: String) -> StudyRun {
         effect: effect.into(),
         params,
         tag,
+        seed: None,
     }
 }
 
@@ -101,6 +85,7 @@ fn probe_more(
             effect,
             params,
             tag,
+            ..
         } = job
         else {
             continue;
@@ -124,13 +109,13 @@ fn scatter_packings(
     seeds: &[u64],
     first: Vec<Result<Scored>>,
     failed: &mut Vec<FailedRun>,
-) -> Result<Vec<Scored>> {
+) -> Result<Vec<(u64, Scored)>> {
     let mut done = Vec::new();
     // (the packing's own seed, the seed last tried, its error)
     let mut pending: Vec<(u64, u64, crate::Error)> = Vec::new();
     for (seed, r) in seeds.iter().zip(first) {
         match r {
-            Ok(s) => done.push(s),
+            Ok(s) => done.push((*seed, s)),
             Err(e) => pending.push((*seed, *seed, e)),
         }
     }
@@ -156,7 +141,7 @@ fn scatter_packings(
                 replaced_by: Some(format!("packing-{next}")),
             });
             match r {
-                Ok(s) => done.push(s),
+                Ok(s) => done.push((next, s)),
                 Err(e) => still.push((own, next, e)),
             }
         }
@@ -182,13 +167,18 @@ fn scatter_packings(
     Ok(done)
 }
 
-/// Rounds of [`reach_out`] at most, each four times further than the last.
-const REACH_ROUNDS: usize = 3;
+/// Rounds of [`reach_out`] at most, each four times further than the last (a probe of 20 N
+/// reaches 5 kN).
+const REACH_ROUNDS: usize = 4;
 
-/// A parameter whose error still falls at its largest probe (the best of its runs, 2 % or
-/// more below the baseline) is probed further out, four times as far each round and within
-/// its range, until it stops falling: a catalogue's probe value is a guess at a typical
-/// device (a drive friction of 20 N), and a specimen or a laboratory can lie far beyond it.
+/// A parameter whose error still falls at its largest probe (the best of its runs and below
+/// the baseline) is probed further out, four times as far each round and within its range,
+/// until it stops falling: a catalogue's probe value is a guess at a typical device (a drive
+/// friction of 20 N), and a specimen or a laboratory can lie far beyond it. An effect that
+/// acts only during shear shears the baseline's own specimen, so any fall is the effect's
+/// (a drive friction of 20 N where the laboratory's is 900 N moves the error by a few
+/// tenths of a percent, and in the right direction); one that prepares its own specimen
+/// must fall by 2 % or more to stand out of its packing's noise.
 fn reach_out(
     study: &Study,
     candidates: &[EffectInfo],
@@ -207,7 +197,9 @@ fn reach_out(
                 .max_by(|a, b| a.0[p.name].total_cmp(&b.0[p.name]))
                 .expect("an effect in by_effect has runs");
             let x = far.0[p.name];
-            let falling = runs.iter().all(|r| r.1.error >= far.1.error) && far.1.error < 0.98 * e0;
+            let margin = if info.shear_only { 1.0 } else { 0.98 };
+            let falling =
+                runs.iter().all(|r| r.1.error >= far.1.error) && far.1.error < margin * e0;
             if falling && x > 0.0 && x < p.max {
                 let m = BTreeMap::from([(p.name.to_string(), (4.0 * x).min(p.max))]);
                 jobs.push(probe(info.name, m, format!("{}-far{round}", info.name)));
@@ -250,8 +242,9 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         .collect();
     let first: Vec<Result<Scored>> = seeds.iter().map(|_| results.next().unwrap()).collect();
     let mut failed = Vec::new();
+    let members = scatter_packings(study, &seeds, first, &mut failed)?;
     let mut packings = vec![base.clone()];
-    packings.extend(scatter_packings(study, &seeds, first, &mut failed)?);
+    packings.extend(members.iter().map(|m| m.1.clone()));
     let scatter = mean_distance(study, &packings);
     let probes = jobs.into_iter().skip(1 + seeds.len()).zip(results);
     let (mut by_effect, not_applicable) = by_effect(probes);
@@ -324,7 +317,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         }
     }
     probe_more(study, &third, &mut by_effect, &mut failed);
-    let ranking = rank(
+    let mut ranking = rank(
         &candidates,
         &not_applicable,
         &by_effect,
@@ -332,17 +325,52 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         &base,
         scatter,
     );
-    let (unexplained, verdict) = verdict(&ranking, &base, scatter);
+    // the best candidates on the ensemble of packings
+    let seeds: Vec<u64> = members.iter().map(|m| m.0).collect();
+    let baseline: Vec<f64> = packings.iter().map(|p| p.error).collect();
+    let ensemble = judge(study, &mut ranking, &seeds, &baseline, scatter, &mut failed);
+    let (unexplained, mut verdict) = verdict(&ranking, &base, scatter, &ensemble);
+    let baseline_run = StudyRun::AsIs {
+        tag: "baseline".into(),
+    };
+    let host_fails = study
+        .made_in(&baseline_run)
+        .map_or_else(Vec::new, |dir| host_fails(&dir));
+    if !host_fails.is_empty() {
+        verdict.push_str(&format!(
+            " (the host fails its own quasi-static checks: {}; its runs measure inertia and boundaries beside the effects)",
+            host_fails.join("; ")
+        ));
+    }
     Ok(Diagnosis {
         baseline_error: e0,
         scatter,
         ranking,
         unexplained,
+        ensemble,
         verdict,
+        host_fails,
         failed_runs: failed,
         reused_runs: study.reused(),
         cluster: study.cluster_log(),
     })
+}
+
+/// The quasi-static warnings of the run in `dir` (its summary.json): the unbalanced-force
+/// ratio, the inertial number, the top/bottom shear stress difference.
+fn host_fails(dir: &std::path::Path) -> Vec<String> {
+    let Ok(text) = std::fs::read_to_string(dir.join("summary.json")) else {
+        return Vec::new();
+    };
+    let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+    v["warnings"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|w| w.as_str())
+        .filter(|w| crate::measure::quasi_static::is_check(w))
+        .map(String::from)
+        .collect()
 }
 
 /// The first round: the baseline, the scatter packings, and each candidate switched on or
@@ -438,101 +466,16 @@ fn own_values<'a>(
     (own, extra)
 }
 
-/// The candidates ranked by the share of the baseline error `base` they remove above the
-/// scatter between packings, each with its estimate and the reason in words.
-fn rank(
-    candidates: &[EffectInfo],
-    not_applicable: &BTreeMap<String, String>,
-    by_effect: &BTreeMap<String, Vec<ProbeRun>>,
-    parabola: &BTreeMap<&str, (&str, f64)>,
+/// Where the baseline fails when nothing explains it well, and the verdict in words: the
+/// pair the ensemble cannot tell apart named together, and data that no candidate comes near
+/// on the ensemble (its mean error at least twice the scatter between packings) said to lie
+/// outside every candidate's spread.
+fn verdict(
+    ranking: &[Ranked],
     base: &Scored,
     scatter: f64,
-) -> Vec<Ranked> {
-    let e0 = base.error;
-    let mut ranking = Vec::new();
-    for info in candidates {
-        if let Some(why) = not_applicable.get(info.name) {
-            ranking.push(Ranked {
-                effect: info.name.to_string(),
-                explained: 0.0,
-                estimate: BTreeMap::new(),
-                why: format!("not applicable here: {why}"),
-                error: e0,
-            });
-            continue;
-        }
-        let Some(runs) = by_effect.get(info.name) else {
-            continue;
-        };
-        let best = runs
-            .iter()
-            .min_by(|a, b| a.1.error.total_cmp(&b.1.error))
-            .unwrap();
-        let estimate = if info.params.is_empty() {
-            BTreeMap::new()
-        } else if best.1.error < e0 {
-            best.0.clone()
-        } else {
-            // no probe improved: the parabola's estimate (usually the lower bound) stands
-            let (k, x) = parabola[info.name];
-            BTreeMap::from([(k.to_string(), x)])
-        };
-        let explained = if e0 > 0.0 {
-            ((e0 - best.1.error.max(scatter)) / e0).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let ch = |s: &Scored| s.comparison.channels;
-        let (b, a) = (ch(base), ch(&best.1));
-        let why = if explained < 0.1 {
-            format!(
-                "explains little ({:.0} % of the error): error {:.3} -> {:.3} (scatter between packings {:.3}). Its signature would be: {}",
-                100.0 * explained,
-                e0,
-                best.1.error,
-                scatter,
-                info.signature
-            )
-        } else {
-            format!(
-                "removes {:.0} % of the error ({:.3} -> {:.3}{}; tau {:.3} -> {:.3}, sigma_v {:.3} -> {:.3}, r_u {:.3} -> {:.3}). {} Signature: {}",
-                100.0 * explained,
-                e0,
-                best.1.error,
-                if best.1.error <= scatter {
-                    format!(", within the scatter between packings {scatter:.3}")
-                } else {
-                    String::new()
-                },
-                b.tau,
-                a.tau,
-                b.sigma_v,
-                a.sigma_v,
-                b.ru,
-                a.ru,
-                info.physics,
-                info.signature
-            )
-        };
-        ranking.push(Ranked {
-            effect: info.name.to_string(),
-            explained,
-            estimate,
-            why,
-            error: best.1.error,
-        });
-    }
-    // equal shares (both at the scatter) go to the lower error
-    ranking.sort_by(|a, b| {
-        b.explained
-            .total_cmp(&a.explained)
-            .then(a.error.total_cmp(&b.error))
-    });
-    ranking
-}
-
-/// Where the baseline fails when nothing explains it well, and the verdict in words.
-fn verdict(ranking: &[Ranked], base: &Scored, scatter: f64) -> (Vec<String>, String) {
+    ensemble: &Judged,
+) -> (Vec<String>, String) {
     let e0 = base.error;
     let top = ranking.first().map_or(0.0, |r| r.explained);
     let unexplained: Vec<String> = if top < 0.3 {
@@ -548,18 +491,56 @@ fn verdict(ranking: &[Ranked], base: &Scored, scatter: f64) -> (Vec<String>, Str
         _ if e0 <= scatter => format!(
             "the model as it is matches the measurements within the scatter between packings (error {e0:.3}, scatter {scatter:.3}): no effect is needed"
         ),
-        Some(r) if r.explained >= 0.3 => format!(
-            "most likely missing: {} (removes {:.0} % of the error)",
-            r.effect,
-            100.0 * r.explained
-        ),
+        Some(r) if r.explained >= 0.3 => {
+            let rivals: Vec<&str> = ensemble
+                .undecided
+                .iter()
+                .filter(|p| p[0] == r.effect)
+                .map(|p| p[1].as_str())
+                .collect();
+            let mut v = if rivals.is_empty() {
+                format!(
+                    "most likely missing: {} (removes {:.0} % of the error)",
+                    r.effect,
+                    100.0 * r.explained
+                )
+            } else {
+                format!(
+                    "most likely missing: {} (removes {:.0} % of the error), but the {} packings cannot tell it apart from {}",
+                    r.effect,
+                    100.0 * r.explained,
+                    ensemble.packings.len(),
+                    rivals.join(" or ")
+                )
+            };
+            if let Some(m) = outside(r, scatter) {
+                v.push_str(&format!(
+                    "; even so the data lie outside every candidate's spread (its mean error on the packings {m:.3}, the scatter between packings {scatter:.3})"
+                ));
+            }
+            v
+        }
         Some(r) => format!(
-            "no effect in the catalogue explains the error well (best: {}, {:.0} %); the unexplained misfit: {}",
+            "no effect in the catalogue explains the error well (best: {}, {:.0} %){}; the unexplained misfit: {}",
             r.effect,
             100.0 * r.explained,
+            match outside(r, scatter) {
+                Some(m) => format!(
+                    ": the data lie outside every candidate's spread (the best's mean error on the packings {m:.3}, the scatter between packings {scatter:.3})"
+                ),
+                None => String::new(),
+            },
             if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") }
         ),
         None => "every catalogue effect is already in the scenario".into(),
     };
     (unexplained, verdict)
+}
+
+/// The best candidate's mean error on the ensemble when it is at least twice the scatter
+/// between packings: the data lie outside its spread.
+fn outside(r: &Ranked, scatter: f64) -> Option<f64> {
+    let e = &r.ensemble_errors;
+    let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
+    (!e.is_empty() && m >= 2.0 * scatter).then_some(m)
 }

@@ -4,8 +4,10 @@
 //! - [`measured`]: the measured-data CSV and its JSON sidecar, read strictly;
 //! - [`synth`]: what a laboratory would have logged, from a run's `shear.csv`;
 //! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`;
-//! - [`probe`]: runs with one more effect, scored against measurements;
-//! - [`diagnose`]: which effect the model lacks, ranked;
+//! - [`probe`]: runs with one more effect, scored against measurements, on the model's
+//!   packing or another (`specimens` keeps each packing's consolidated specimen);
+//! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
+//!   packings ([`ensemble`]);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter;
 //! - [`sweep`]: one scenario over a product of key values and packing seeds;
@@ -14,13 +16,17 @@
 pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
+pub mod ensemble;
 pub mod executor;
 pub mod measured;
 pub mod parabola;
 pub mod plan;
 pub mod pool;
 pub mod probe;
+mod probe_cluster;
+mod ranking;
 pub mod slurm;
+mod specimens;
 pub mod sweep;
 pub mod synth;
 pub mod task;

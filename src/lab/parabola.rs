@@ -55,9 +55,93 @@ pub fn parabola_through(pts: &[(f64, f64)], lo: f64, hi: f64) -> f64 {
     (0.5 * (x1 + toward)).clamp(lo, hi)
 }
 
+/// The minimum inside [lo, hi] of a quadratic fitted by least squares through the points
+/// nearest the best of `pts` (x, error): the best and up to two on each side of it. When the
+/// best is the outermost point tried and the fit falls on beyond it, the best point stands
+/// (nothing was tried further out); with fewer than three such points, a fit that is not
+/// convex, or a vertex beyond them otherwise, the three-point [`parabola_through`] of all the
+/// points stands in. Points whose error is not finite (failed runs) are left out.
+pub fn surrogate_minimum(pts: &[(f64, f64)], lo: f64, hi: f64) -> f64 {
+    let mut p: Vec<(f64, f64)> = pts.iter().copied().filter(|q| q.1.is_finite()).collect();
+    if p.is_empty() {
+        return lo;
+    }
+    p.sort_by(|a, b| a.0.total_cmp(&b.0));
+    p.dedup_by(|a, b| a.0 == b.0);
+    let b = (0..p.len())
+        .min_by(|&i, &j| p[i].1.total_cmp(&p[j].1))
+        .expect("points");
+    let near = &p[b.saturating_sub(2)..(b + 3).min(p.len())];
+    if near.len() >= 3 {
+        if let Some((a2, a1, _)) = least_squares_quadratic(near) {
+            let vertex = -a1 / (2.0 * a2);
+            let (first, last) = (near[0].0, near[near.len() - 1].0);
+            if a2 > 0.0 && vertex >= first && vertex <= last {
+                return vertex.clamp(lo, hi);
+            }
+            let outermost = (b == 0 && vertex < first) || (b + 1 == p.len() && vertex > last);
+            if a2 > 0.0 && outermost {
+                return p[b].0.clamp(lo, hi);
+            }
+        }
+    }
+    parabola_through(&p, lo, hi)
+}
+
+/// y = a2 x^2 + a1 x + a0 by least squares (normal equations on x centred and scaled); `None`
+/// when the points do not fix a quadratic.
+fn least_squares_quadratic(pts: &[(f64, f64)]) -> Option<(f64, f64, f64)> {
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|q| q.0).sum::<f64>() / n;
+    let sx = pts.iter().map(|q| (q.0 - mx).abs()).fold(0.0, f64::max);
+    if !(sx > 0.0) {
+        return None;
+    }
+    // in t = (x - mx) / sx: sums of t^k and t^k y
+    let mut s = [0.0; 5];
+    let mut r = [0.0; 3];
+    for &(x, y) in pts {
+        let t = (x - mx) / sx;
+        let mut tk = 1.0;
+        for k in 0..5 {
+            s[k] += tk;
+            if k < 3 {
+                r[k] += tk * y;
+            }
+            tk *= t;
+        }
+    }
+    let m = nalgebra::Matrix3::new(s[0], s[1], s[2], s[1], s[2], s[3], s[2], s[3], s[4]);
+    let c = m.lu().solve(&nalgebra::Vector3::new(r[0], r[1], r[2]))?;
+    // back to x: y = c2 t^2 + c1 t + c0
+    let (c0, c1, c2) = (c[0], c[1], c[2]);
+    let a2 = c2 / (sx * sx);
+    let a1 = c1 / sx - 2.0 * c2 * mx / (sx * sx);
+    let a0 = c0 - c1 * mx / sx + c2 * mx * mx / (sx * sx);
+    Some((a2, a1, a0))
+}
+
 #[cfg(test)]
 mod tests {
-    use super::parabola_through;
+    use super::{parabola_through, surrogate_minimum};
+
+    #[test]
+    fn the_surrogate_finds_a_noisy_minimum_from_the_points_near_it() {
+        let f = |x: f64| 3.0 * (x - 0.42) * (x - 0.42) + 0.2;
+        let xs = [0.0, 0.2, 0.35, 0.5, 0.6, 0.9, 1.2];
+        // exact on a parabola
+        let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (x, f(x))).collect();
+        assert!((surrogate_minimum(&pts, 0.0, 2.0) - 0.42).abs() < 1e-9);
+        // noise of +-0.002 moves it little; a failed run is left out
+        let noise = [0.002, -0.002, 0.002, -0.002, 0.002, -0.002, 0.002];
+        let mut pts: Vec<(f64, f64)> = xs.iter().zip(noise).map(|(&x, e)| (x, f(x) + e)).collect();
+        pts.push((0.45, f64::INFINITY));
+        assert!((surrogate_minimum(&pts, 0.0, 2.0) - 0.42).abs() < 0.03);
+        // at the bracket's end it stays inside
+        let g = |x: f64| (x - 3.0) * (x - 3.0);
+        let pts: Vec<(f64, f64)> = xs.iter().map(|&x| (x, g(x))).collect();
+        assert_eq!(surrogate_minimum(&pts, 0.0, 1.2), 1.2);
+    }
 
     #[test]
     fn parabola_finds_the_vertex_from_any_three_points() {

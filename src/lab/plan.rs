@@ -118,6 +118,9 @@ pub enum StudyRun {
         params: BTreeMap<String, f64>,
         /// Sub-folder.
         tag: String,
+        /// The packing seed (absent: the model's packing): one member of an ensemble.
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        seed: Option<u64>,
     },
 }
 
@@ -130,6 +133,15 @@ impl StudyRun {
         }
     }
 
+    /// The packing seed the run is made on (`None`: the model's).
+    pub fn packing(&self) -> Option<u64> {
+        match self {
+            StudyRun::AsIs { .. } => None,
+            StudyRun::Packing { seed } => Some(*seed),
+            StudyRun::Probe { seed, .. } => *seed,
+        }
+    }
+
     /// What the run is, whatever its folder: runs with the same key give the same channels.
     pub(crate) fn key(&self) -> String {
         match self {
@@ -137,9 +149,18 @@ impl StudyRun {
                 format!("{:?} {:?}", None::<&str>, BTreeMap::<String, f64>::new())
             }
             StudyRun::Packing { seed } => format!("packing {seed}"),
-            StudyRun::Probe { effect, params, .. } => {
-                format!("{:?} {params:?}", Some(effect.as_str()))
-            }
+            StudyRun::Probe {
+                effect,
+                params,
+                seed: None,
+                ..
+            } => format!("{:?} {params:?}", Some(effect.as_str())),
+            StudyRun::Probe {
+                effect,
+                params,
+                seed: Some(seed),
+                ..
+            } => format!("{:?} {params:?} packing {seed}", Some(effect.as_str())),
         }
     }
 }

@@ -6,8 +6,9 @@ use super::compare::{compare, Comparison};
 use super::executor::Executor;
 use super::measured::{Measured, Sample};
 pub use super::plan::StudyRun;
-use super::plan::{Plan, StudySource};
+use super::plan::StudySource;
 use super::pool::run_all;
+use super::specimens::Specimens;
 use crate::effects::{self, Catalogue, Effect};
 use crate::error::{Context, Result};
 use crate::protocol::progress::Progress;
@@ -21,10 +22,13 @@ use std::sync::{Arc, Mutex};
 
 /// The file in a study run's folder that says what the run was: a run whose file matches is
 /// reused when the study runs again into the same output directory.
-const RUN_KEY: &str = "run.key";
+pub(super) const RUN_KEY: &str = "run.key";
 
 /// The file in a run's folder that says which run a cluster task's checkpoints belong to.
-const TASK_KEY: &str = "task.key";
+pub(super) const TASK_KEY: &str = "task.key";
+
+/// The step between the packing seeds of an ensemble.
+pub const PACKING_STRIDE: u64 = 7919;
 
 /// What every probe of one study shares.
 pub struct Study {
@@ -38,6 +42,8 @@ pub struct Study {
     pub catalogue: Catalogue,
     /// The consolidated specimen of the scenario as it is.
     pub specimen: Arc<ConsolidatedSpecimen>,
+    /// The consolidated specimens of its other packings (ensembles, the scatter).
+    specimens: Arc<Specimens>,
     /// Where probe runs write their files.
     pub work: PathBuf,
     /// Seed override.
@@ -45,18 +51,20 @@ pub struct Study {
     /// Channels of the runs already made, by what they ran: a second diagnosis with a wider
     /// catalogue, a calibration after a diagnosis, or the same study against other
     /// measurements ([`Study::with_measured`]) only runs what is new.
-    done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
+    pub(super) done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
+    /// The folder each of those runs is in (another study's, for runs it shares).
+    made_in: Arc<Mutex<BTreeMap<String, PathBuf>>>,
     /// Runs taken from an earlier study in the same output directory.
-    reused: Arc<AtomicUsize>,
+    pub(super) reused: Arc<AtomicUsize>,
     /// Runs whose cluster task failed, with the task's error.
-    failed: Arc<Mutex<BTreeMap<String, String>>>,
+    pub(super) failed: Arc<Mutex<BTreeMap<String, String>>>,
     /// Where the runs go.
-    executor: Executor,
+    pub(super) executor: Executor,
     /// The scenario file, overrides and measurements the study was made from: what a
     /// cluster task needs to make the study's runs.
-    source: Option<StudySource>,
+    pub(super) source: Option<StudySource>,
     /// What the cluster did: jobs submitted and tasks submitted again.
-    cluster: Arc<Mutex<ClusterLog>>,
+    pub(super) cluster: Arc<Mutex<ClusterLog>>,
 }
 
 /// What a study's runs on a cluster went through.
@@ -163,10 +171,11 @@ impl Study {
         let fingerprint = configured.consolidation_fingerprint(seed.unwrap_or(configured.seed));
         let saved =
             ConsolidatedSpecimen::load(configured.clone(), scenario_dir, &checkpoint, &fingerprint);
+        let may_prepare = prepare.is_some();
         let specimen = match (saved, prepare) {
             (Ok(s), _) => s,
             (Err(_), Some(progress)) => {
-                let s = shear_test::consolidate(configured, scenario_dir, seed, progress)?;
+                let s = shear_test::consolidate(configured.clone(), scenario_dir, seed, progress)?;
                 s.save(&checkpoint, &fingerprint)?;
                 s
             }
@@ -178,9 +187,11 @@ impl Study {
             measured,
             catalogue,
             specimen: Arc::new(specimen),
+            specimens: Arc::new(Specimens::new(configured, scenario_dir, work, may_prepare)),
             work: work.to_path_buf(),
             seed,
             done: Arc::new(Mutex::new(BTreeMap::new())),
+            made_in: Arc::new(Mutex::new(BTreeMap::new())),
             reused: Arc::new(AtomicUsize::new(0)),
             failed: Arc::new(Mutex::new(BTreeMap::new())),
             executor: Executor::Local,
@@ -217,9 +228,11 @@ impl Study {
             measured,
             catalogue: self.catalogue.clone(),
             specimen: Arc::clone(&self.specimen),
+            specimens: Arc::clone(&self.specimens),
             work: work.to_path_buf(),
             seed: self.seed,
             done: Arc::clone(&self.done),
+            made_in: Arc::clone(&self.made_in),
             reused: Arc::clone(&self.reused),
             failed: Arc::clone(&self.failed),
             // its new runs are made here: a cluster's tasks would need the specimen and the
@@ -253,9 +266,44 @@ impl Study {
                 effect: e.into(),
                 params: params.clone(),
                 tag: tag.into(),
+                seed: None,
             },
         };
         self.score_run(&run)
+    }
+
+    /// `effect` at `params` (None: the scenario as it is) on the first `k` packings of the
+    /// ensemble, in sub-folders `TAG` and `TAG-packing-SEED`: each packing's score, in the
+    /// order of [`Study::ensemble_seeds`].
+    pub fn score_ensemble(
+        &self,
+        effect: Option<&str>,
+        params: &BTreeMap<String, f64>,
+        k: usize,
+        tag: &str,
+    ) -> Vec<Result<Scored>> {
+        let model = self.model_seed();
+        let runs: Vec<StudyRun> = self
+            .ensemble_seeds(k)
+            .into_iter()
+            .map(|s| {
+                let other = (s != model).then_some(s);
+                match (effect, other) {
+                    (None, None) => StudyRun::AsIs { tag: tag.into() },
+                    (None, Some(seed)) => StudyRun::Packing { seed },
+                    (Some(e), _) => StudyRun::Probe {
+                        effect: e.into(),
+                        params: params.clone(),
+                        tag: match other {
+                            None => tag.into(),
+                            Some(s) => format!("{tag}-packing-{s}"),
+                        },
+                        seed: other,
+                    },
+                }
+            })
+            .collect();
+        self.run_batch(&runs)
     }
 
     /// One run, made on this machine unless it was made before; scored.
@@ -267,6 +315,17 @@ impl Study {
     /// order: on this machine's pool (the ones that prepare a specimen of their own first), or
     /// as one Slurm job array whose tasks write the same files.
     pub fn run_batch(&self, runs: &[StudyRun]) -> Vec<Result<Scored>> {
+        // the other packings' specimens first, each prepared once, here: a cluster's tasks
+        // and the pool's runs then only shear them
+        let mut seeds: Vec<u64> = runs
+            .iter()
+            .filter(|r| self.shears_shared(r))
+            .filter_map(|r| r.packing())
+            .filter(|s| *s != self.model_seed() && !self.specimens.known(*s))
+            .collect();
+        seeds.sort_unstable();
+        seeds.dedup();
+        run_all(&seeds, |_| 1, |_, s| self.specimens.get(*s).map(|_| ()));
         if let Executor::Slurm(opts) = &self.executor {
             if let Err(e) = self.on_cluster(opts, runs) {
                 let why = format!("{e:#}");
@@ -276,106 +335,30 @@ impl Study {
                     .collect();
             }
         }
-        let prepares = |r: &StudyRun| match r {
-            StudyRun::AsIs { .. } => false,
-            StudyRun::Packing { .. } => true,
+        run_all(
+            runs,
+            |r| !self.shears_shared(r) as u32,
+            |_, r| self.score_run(r),
+        )
+    }
+
+    /// Whether `run` shears a consolidated specimen the study keeps (the scenario as it is on
+    /// any packing, an effect that acts only during shear), instead of preparing its own.
+    fn shears_shared(&self, run: &StudyRun) -> bool {
+        match run {
+            StudyRun::AsIs { .. } | StudyRun::Packing { .. } => true,
             StudyRun::Probe { effect, .. } => {
-                self.catalogue.info(effect).is_some_and(|i| !i.shear_only)
+                self.catalogue.info(effect).is_some_and(|i| i.shear_only)
             }
-        };
-        run_all(runs, |r| prepares(r) as u32, |_, r| self.score_run(r))
+        }
     }
 
-    /// Make on the cluster the runs of `runs` not made before; a run whose task failed is
-    /// recorded with its error, so that scoring it reports the error instead of running it.
-    fn on_cluster(&self, opts: &super::executor::SlurmOptions, runs: &[StudyRun]) -> Result<()> {
-        // the plan holds every run of the round, made or not, so that a driver started again
-        // writes the same plan and finds the job it had submitted for it
-        let mut planned: Vec<StudyRun> = Vec::new();
-        for r in runs {
-            if !planned.iter().any(|p| p.tag() == r.tag()) {
-                planned.push(r.clone());
-            }
+    /// The consolidated specimen of packing `seed` (`None`: the model's).
+    fn specimen_of(&self, seed: Option<u64>) -> Result<Arc<ConsolidatedSpecimen>> {
+        match seed {
+            Some(s) if s != self.model_seed() => self.specimens.get(s),
+            _ => Ok(Arc::clone(&self.specimen)),
         }
-        let known = |r: &StudyRun| self.done.lock().unwrap().contains_key(&r.key());
-        let mut any = false;
-        for r in &planned {
-            if known(r) {
-                continue;
-            }
-            match self.finished(&r.key(), &r.tag()) {
-                Some(s) => {
-                    self.reused.fetch_add(1, Ordering::Relaxed);
-                    self.done.lock().unwrap().insert(r.key(), s);
-                }
-                None => any = true,
-            }
-        }
-        if !any {
-            return Ok(());
-        }
-        let source = self.source.clone().context(
-            "the Slurm executor needs the study's scenario and measurement files (a study made by the command line has them)",
-        )?;
-        let plan = Plan::Study {
-            source,
-            runs: planned.clone(),
-        };
-        let finished = |i: usize| {
-            let r = &planned[i];
-            known(r)
-                || std::fs::read_to_string(self.work.join(r.tag()).join(RUN_KEY)).ok()
-                    == Some(self.run_key(&r.key()))
-        };
-        let outcome = super::slurm::run_round(opts, &plan, &self.work.join("slurm"), &finished)?;
-        {
-            let mut log = self.cluster.lock().unwrap();
-            log.jobs.extend(&outcome.jobs);
-            log.resubmitted_tasks += outcome.resubmitted;
-        }
-        for (r, error) in planned.iter().zip(outcome.errors) {
-            if known(r) {
-                continue;
-            }
-            let made = match (self.finished(&r.key(), &r.tag()), error) {
-                (Some(s), _) => Ok(s),
-                (None, Some(e)) => Err(e),
-                (None, None) => Err(format!(
-                    "the Slurm task of {} left no result and no error",
-                    r.tag()
-                )),
-            };
-            match made {
-                Ok(s) => {
-                    self.done.lock().unwrap().insert(r.key(), s);
-                }
-                Err(e) => {
-                    self.failed.lock().unwrap().insert(r.key(), e);
-                }
-            }
-        }
-        Ok(())
-    }
-
-    /// Make `run` as a cluster task does: checkpointing as it goes, and going on from the
-    /// checkpoint an earlier attempt of the same task left.
-    pub fn make_resumable(&self, run: &StudyRun) -> Result<()> {
-        if self.finished(&run.key(), &run.tag()).is_some() {
-            return Ok(());
-        }
-        // checkpoints another run left in this folder (an earlier study with other
-        // parameters) are not this run's
-        let dir = self.work.join(run.tag());
-        let key = self.run_key(&run.key());
-        let attempt = dir.join(TASK_KEY);
-        if std::fs::read_to_string(&attempt).ok().as_deref() != Some(key.as_str()) {
-            let _ = std::fs::remove_dir_all(dir.join("checkpoints"));
-            std::fs::create_dir_all(&dir)
-                .with_context(|| format!("cannot create {}", dir.display()))?;
-            crate::output::write_atomic(&attempt, key.as_bytes())?;
-        }
-        let dir = self.make(run, true)?;
-        crate::output::write_atomic(&dir.join(RUN_KEY), self.run_key(&run.key()).as_bytes())
     }
 
     /// A run's channels from the record, or from a finished run of the same study in its
@@ -406,21 +389,37 @@ impl Study {
                         s
                     }
                 };
-                self.done.lock().unwrap().insert(key, s.clone());
+                self.record(run, s.clone());
                 s
             }
         };
         Ok(self.scored(samples))
     }
 
+    /// Keep the channels of `run`, made or found in its folder of this study.
+    pub(super) fn record(&self, run: &StudyRun, samples: Vec<Sample>) {
+        let key = run.key();
+        self.made_in
+            .lock()
+            .unwrap()
+            .insert(key.clone(), self.work.join(run.tag()));
+        self.done.lock().unwrap().insert(key, samples);
+    }
+
+    /// The folder `run` was made in, once it was (it may be another study's that shares
+    /// its runs with this one).
+    pub fn made_in(&self, run: &StudyRun) -> Option<PathBuf> {
+        self.made_in.lock().unwrap().get(&run.key()).cloned()
+    }
+
     /// What identifies a run of this study: what it ran, the scenario as written, the
     /// model's packing seed.
-    fn run_key(&self, key: &str) -> String {
+    pub(super) fn run_key(&self, key: &str) -> String {
         format!("{key}\nseed {}\n{:?}\n", self.model_seed(), self.scenario)
     }
 
     /// The channels of a run that finished in sub-folder `tag` with the same key.
-    fn finished(&self, key: &str, tag: &str) -> Option<Vec<Sample>> {
+    pub(super) fn finished(&self, key: &str, tag: &str) -> Option<Vec<Sample>> {
         let dir = self.work.join(tag);
         let written = std::fs::read_to_string(dir.join(RUN_KEY)).ok()?;
         if written != self.run_key(key) {
@@ -436,20 +435,20 @@ impl Study {
 
     /// Make `run` into its sub-folder; `resumable`: with checkpoints, going on from an
     /// earlier attempt's (a cluster task's way; the result is the same).
-    fn make(&self, run: &StudyRun, resumable: bool) -> Result<PathBuf> {
+    pub(super) fn make(&self, run: &StudyRun, resumable: bool) -> Result<PathBuf> {
         let out = self.work.join(run.tag());
         crate::output::prepare_dir(&out, true)?;
         let (sc, seed, list) = match run {
-            StudyRun::AsIs { .. } => {
+            StudyRun::AsIs { .. } | StudyRun::Packing { .. } => {
                 let list = self.own_effects(&self.scenario)?;
                 return self.shear_shared(list, &out, run, resumable);
             }
-            StudyRun::Packing { seed } => {
-                let mut sc = self.scenario.clone();
-                let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
-                (sc, Some(*seed), list)
-            }
-            StudyRun::Probe { effect, params, .. } => {
+            StudyRun::Probe {
+                effect,
+                params,
+                seed,
+                ..
+            } => {
                 let info = self
                     .catalogue
                     .info(effect)
@@ -480,7 +479,7 @@ impl Study {
                     return self.shear_shared(list, &out, run, resumable);
                 }
                 let list = shear_test::prepare_scenario_with(&mut sc, &self.catalogue)?;
-                (sc, self.seed, list)
+                (sc, seed.or(self.seed), list)
             }
         };
         let checkpoint = resumable.then(|| {
@@ -500,7 +499,7 @@ impl Study {
         Ok(out)
     }
 
-    /// Shear the study's consolidated specimen with `list` into `out`.
+    /// Shear the study's consolidated specimen of the run's packing with `list` into `out`.
     fn shear_shared(
         &self,
         list: Vec<Box<dyn Effect>>,
@@ -508,11 +507,12 @@ impl Study {
         run: &StudyRun,
         resumable: bool,
     ) -> Result<PathBuf> {
+        let specimen = self.specimen_of(run.packing())?;
         let mut progress = Progress::silent();
         if resumable {
             let fingerprint = self.run_key(&run.key());
             shear_test::shear_resumable(
-                &self.specimen,
+                &specimen,
                 list,
                 out,
                 &mut progress,
@@ -520,7 +520,7 @@ impl Study {
                 &fingerprint,
             )?;
         } else {
-            shear_test::shear(&self.specimen, list, out, &mut progress)?;
+            shear_test::shear(&specimen, list, out, &mut progress)?;
         }
         Ok(out.to_path_buf())
     }
@@ -534,6 +534,14 @@ impl Study {
     /// The packing seed the model runs with.
     pub fn model_seed(&self) -> u64 {
         self.seed.unwrap_or(self.scenario.seed)
+    }
+
+    /// The packing seeds of an ensemble of `k`: the model's, then one every
+    /// [`PACKING_STRIDE`] (diagnose's scatter packings are the second and third).
+    pub fn ensemble_seeds(&self, k: usize) -> Vec<u64> {
+        (0..k as u64)
+            .map(|i| self.model_seed().wrapping_add(i * PACKING_STRIDE))
+            .collect()
     }
 
     fn scored(&self, samples: Vec<Sample>) -> Scored {

@@ -77,6 +77,19 @@ pub struct Checks {
     pub top_bottom: f64,
 }
 
+/// How each failed check's warning begins (what [`is_check`] recognises).
+const FAILED: [&str; 3] = [
+    "mean unbalanced-force ratio ",
+    "inertial number ",
+    "top and bottom shear stresses differ",
+];
+
+/// Whether a run's warning is one of a failed quasi-static check (a diagnosis reads its
+/// host's from the baseline run's summary).
+pub fn is_check(warning: &str) -> bool {
+    FAILED.iter().any(|f| warning.starts_with(f))
+}
+
 impl Checks {
     /// A warning for each criterion the stage did not meet.
     pub fn warnings(&self) -> Vec<String> {
@@ -98,24 +111,53 @@ impl Checks {
                 String::new()
             };
             warnings.push(format!(
-                "mean unbalanced-force ratio {:.2e} exceeds the seed's {:.0e}{over}: \
-                 shear more slowly",
-                self.unbalanced_mean, UNBALANCED_LIMIT
+                "{}{:.2e} exceeds the seed's {:.0e}{over}: shear more slowly",
+                FAILED[0], self.unbalanced_mean, UNBALANCED_LIMIT
             ));
         }
         if self.inertial_number > INERTIAL_LIMIT {
             warnings.push(format!(
-                "inertial number {:.2e} exceeds {:.0e}: not quasi-static",
-                self.inertial_number, INERTIAL_LIMIT
+                "{}{:.2e} exceeds {:.0e}: not quasi-static",
+                FAILED[1], self.inertial_number, INERTIAL_LIMIT
             ));
         }
         if self.top_bottom > TOP_BOTTOM_LIMIT {
             warnings.push(format!(
-                "top and bottom shear stresses differ by up to {:.1} % (seed's limit {:.1} %)",
+                "{} by up to {:.1} % (seed's limit {:.1} %)",
+                FAILED[2],
                 100.0 * self.top_bottom,
                 100.0 * TOP_BOTTOM_LIMIT
             ));
         }
         warnings
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_failed_check_is_recognised_in_its_warning() {
+        let failing = Checks {
+            unbalanced_mean: 5e-3,
+            judged_rows: 10,
+            unloaded_rows: 0,
+            inertial_number: 2e-3,
+            top_bottom: 0.1,
+        };
+        let w = failing.warnings();
+        assert_eq!(w.len(), 3, "{w:?}");
+        assert!(w.iter().all(|w| is_check(w)), "{w:?}");
+        let passing = Checks {
+            unbalanced_mean: 5e-4,
+            inertial_number: 1e-5,
+            top_bottom: 0.01,
+            ..failing
+        };
+        assert!(passing.warnings().is_empty());
+        assert!(!is_check(
+            "consolidation increment 1 ended at 94.4 kPa for 100.0 kPa"
+        ));
     }
 }

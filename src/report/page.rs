@@ -96,14 +96,24 @@ pub(super) fn page(
         s.push_str("</ol>");
     }
     if let Some(c) = &inputs.calibrate {
+        let packings = c["packings"].as_array().map_or(1, |p| p.len());
         let _ = write!(
             s,
-            "<h2>Calibration</h2><p>{}: error {:.4} -> {:.4}, parameters {}</p>",
+            "<h2>Calibration</h2><p>{}: error {:.4} -> {:.4} (mean over {packings} packings), parameters {}</p>",
             esc(c["effect"].as_str().unwrap_or("?")),
             c["error_before"].as_f64().unwrap_or(f64::NAN),
             c["error_after"].as_f64().unwrap_or(f64::NAN),
             esc(&c["params"].to_string())
         );
+        for (k, v) in c["interval"].as_object().into_iter().flatten() {
+            let _ = write!(
+                s,
+                "<p>{}: 90 % interval for another packing {:.4} to {:.4}</p>",
+                esc(k),
+                v[0].as_f64().unwrap_or(f64::NAN),
+                v[1].as_f64().unwrap_or(f64::NAN)
+            );
+        }
     }
     s.push_str("<h2>Plots</h2><div class=\"grid\">\n");
     s.push_str(figures);

@@ -145,3 +145,11 @@ pub fn finding(what: &str, measured: f64, low: f64, high: f64) {
         "{what}: measured {measured}, outside [{low}, {high}]"
     );
 }
+
+/// A simple-shear scenario file with `--set` overrides, loaded.
+pub fn load_shear(path: &Path, set: &[String]) -> sheardem::scenario::shear::ShearScenario {
+    match sheardem::scenario::load(path, set).unwrap() {
+        sheardem::scenario::Scenario::Shear(s) => *s,
+        _ => panic!("{} is not a simple-shear scenario", path.display()),
+    }
+}

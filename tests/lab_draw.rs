@@ -1,0 +1,307 @@
+//! The lab loop on packings it has never seen, drawn at random: for each draw an effect of the
+//! catalogue hidden at a value drawn inside its range (or nothing hidden, or a distortion no
+//! effect describes), measured on a laboratory packing drawn at random with noise of 1-2 %,
+//! then diagnosed and calibrated from the diagnosis as a user would. What is drawn comes from
+//! a generator seeded by the clock unless `SHEARDEM_DRAW_SEED` fixes it (the seed is printed,
+//! so any draw can be made again); `SHEARDEM_DRAWS` sets how many (CI makes a few; the table
+//! in docs/tutorial.md comes from a full draw by hand), and `SHEARDEM_DRAW_TABLE=FILE`
+//! writes the table there.
+use crate::common::*;
+use rand::{Rng, SeedableRng};
+use sheardem::lab::measured::Measured;
+use sheardem::lab::{calibrate, diagnose, probe::Study};
+use sheardem::protocol::progress::Progress;
+use std::collections::BTreeMap;
+
+/// What a draw hides.
+#[derive(Clone, Copy, Debug)]
+enum Hidden {
+    /// A catalogue effect: its name, parameter (empty for a switch) and range.
+    Effect(&'static str, &'static str, f64, f64),
+    /// Nothing: the model is right, only the packing and the noise differ.
+    Nothing,
+    /// The specimen's height mis-measured: the logged strain scaled by this factor.
+    StrainScale(f64, f64),
+    /// The vertical load cell reads this much too high (kPa): no effect acts so.
+    LoadCellOffset(f64, f64),
+}
+
+/// The catalogue's effects the lab box's suite hides, inside their ranges, and the two
+/// distortions outside it.
+const DRAWN: [Hidden; 8] = [
+    Hidden::Effect("rolling_resistance", "mu_r", 0.04, 0.08),
+    Hidden::Effect("vertical_compliance", "stiffness_n_m", 1.5e7, 4e7),
+    Hidden::Effect("cap_friction", "mu", 0.15, 0.3),
+    Hidden::Effect("cap_glue", "", 1.0, 1.0),
+    Hidden::Effect("device_friction", "force_n", 600.0, 1200.0),
+    Hidden::Nothing,
+    Hidden::StrainScale(1.15, 1.3),
+    Hidden::LoadCellOffset(15.0, 30.0),
+];
+
+/// A hidden effect's name, parameter and value.
+type Truth = (&'static str, &'static str, f64);
+
+/// One draw's outcome.
+struct Outcome {
+    row: String,
+    /// Ranked first or named beside the first (`None` where nothing should be claimed).
+    found: Option<bool>,
+    /// The interval contains the truth (`None` for a switch or nothing hidden).
+    inside: Option<bool>,
+    /// The calibrated ensemble error within 1.5 x of the true model's.
+    fitted: Option<bool>,
+    /// Nothing claimed where nothing in the catalogue is hidden.
+    unclaimed: Option<bool>,
+}
+
+fn env_u64(name: &str) -> Option<u64> {
+    std::env::var(name).ok().and_then(|v| v.parse().ok())
+}
+
+#[test]
+fn a_random_draw_of_hidden_effects_on_unseen_packings() {
+    let draw_seed = env_u64("SHEARDEM_DRAW_SEED").unwrap_or_else(|| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .unwrap()
+            .as_nanos() as u64
+    });
+    let draws = env_u64("SHEARDEM_DRAWS").unwrap_or(3) as usize;
+    eprintln!(
+        "draw seed {draw_seed} (SHEARDEM_DRAW_SEED={draw_seed} draws it again), {draws} draws"
+    );
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(draw_seed);
+    let t = tmp();
+    let path = root().join("scenarios/quick/shear_box/lab-box.toml");
+    let dir = path.parent().unwrap().to_path_buf();
+    let load = |set: &[String]| load_shear(&path, set);
+    let model = load(&[]);
+    let study = Study::new(
+        model.clone(),
+        &dir,
+        empty_measured(),
+        &t.path().join("study"),
+        None,
+        &mut Progress::silent(),
+    )
+    .unwrap();
+    let mut outcomes = Vec::new();
+    // every kind in turn, from a random start, so that a few draws see several kinds
+    let start = rng.gen_range(0..DRAWN.len());
+    for i in 0..draws {
+        let h = DRAWN[(start + i) % DRAWN.len()];
+        let lab_seed = rng.gen_range(10_000..1_000_000_000u64);
+        let noise = rng.gen_range(0.01..=0.02);
+        let o = one_draw(
+            &study,
+            &load,
+            &dir,
+            &t.path().join(format!("draw-{i}")),
+            h,
+            lab_seed,
+            noise,
+            &mut rng,
+        );
+        eprintln!("{}", o.row);
+        outcomes.push(o);
+    }
+    let share = |f: fn(&Outcome) -> Option<bool>| {
+        let v: Vec<bool> = outcomes.iter().filter_map(f).collect();
+        (v.iter().filter(|b| **b).count(), v.len())
+    };
+    let rows = [
+        (
+            "ranked first (or named in a pair it cannot tell apart)",
+            share(|o| o.found),
+        ),
+        ("interval contains the truth", share(|o| o.inside)),
+        (
+            "error within 1.5 x of the true model's",
+            share(|o| o.fitted),
+        ),
+        (
+            "nothing claimed (nothing hidden, or outside the catalogue)",
+            share(|o| o.unclaimed),
+        ),
+    ];
+    let mut table = vec![
+        format!("draw seed {draw_seed}, {draws} draws on the lab box"),
+        "hidden | lab packing | noise | first | estimate | fitted [90 % interval] | ensemble error before -> after | true model".into(),
+    ];
+    table.extend(outcomes.iter().map(|o| o.row.clone()));
+    for (what, (k, n)) in rows {
+        table.push(format!("{what}: {k} of {n}"));
+    }
+    let table = table.join("\n");
+    eprintln!("{table}");
+    if let Ok(f) = std::env::var("SHEARDEM_DRAW_TABLE") {
+        std::fs::write(f, &table).unwrap();
+    }
+    // a few draws cannot show a rate: each claim must hold in most of its draws, and the
+    // checks of all the draws together in at least 60 %
+    let (mut good, mut all) = (0, 0);
+    for (what, (k, n)) in rows {
+        assert!(n == 0 || 2 * k >= n, "{what}: {k} of {n}\n{table}");
+        good += k;
+        all += n;
+    }
+    assert!(all > 0, "the draws checked nothing\n{table}");
+    assert!(5 * good >= 3 * all, "{good} of {all} checks held\n{table}");
+}
+
+/// Measurements nobody made: a study's runs do not depend on the data, so the study is
+/// made once and every draw scores it against its own measurements.
+fn empty_measured() -> Measured {
+    let t = tmp();
+    let csv = t.path().join("m.csv");
+    std::fs::write(&csv, "time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru\n0,0,0,0,100,0\n1,0,1,10,100,0\n2,0,2,20,100,0\n").unwrap();
+    sheardem::lab::measured::read(&csv).unwrap()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn one_draw(
+    study: &Study,
+    load: &dyn Fn(&[String]) -> sheardem::scenario::shear::ShearScenario,
+    dir: &std::path::Path,
+    work: &std::path::Path,
+    h: Hidden,
+    lab_seed: u64,
+    noise: f64,
+    rng: &mut rand_pcg::Pcg64,
+) -> Outcome {
+    let catalogue = sheardem::effects::builtin();
+    let (set, label, truth): (Vec<String>, String, Option<Truth>) = match h {
+        Hidden::Effect(name, param, lo, hi) => {
+            let v = if param.is_empty() {
+                1.0
+            } else {
+                rng.gen_range(lo..=hi)
+            };
+            let info = catalogue.info(name).unwrap();
+            let set = if info.is_knob() {
+                info.overrides(&BTreeMap::from([(param.to_string(), v)]))
+            } else if param.is_empty() {
+                vec![format!("effects.{name}.enabled=true")]
+            } else {
+                vec![format!("effects.{name}.{param}={v}")]
+            };
+            (set, format!("{name} {v:.4e}"), Some((name, param, v)))
+        }
+        _ => (Vec::new(), format!("{h:?}"), None),
+    };
+    std::fs::create_dir_all(work).unwrap();
+    let csv = work.join("lab.csv");
+    let logger = sheardem::lab::synth::Logger {
+        seed: lab_seed,
+        noise,
+        points: 200,
+    };
+    sheardem::lab::synth::synthesize(
+        load(&set),
+        dir,
+        &catalogue,
+        logger,
+        &csv,
+        Progress::silent(),
+    )
+    .unwrap();
+    distort(&csv, h, rng);
+    let measured = sheardem::lab::measured::read(&csv).unwrap();
+    let s = study.with_measured(measured, &work.join("study")).unwrap();
+    let d = diagnose::diagnose(&s).unwrap();
+    // the lab box fails its own quasi-static checks, and a diagnosis on it says so
+    assert!(
+        !d.host_fails.is_empty() && d.verdict.contains("quasi-static checks"),
+        "{}",
+        d.verdict
+    );
+    let top = &d.ranking[0];
+    let head = format!(
+        "{label} | {lab_seed} | {:.1} % | {} {:.2}",
+        100.0 * noise,
+        top.effect,
+        top.explained
+    );
+    let Some((name, param, v)) = truth else {
+        let unclaimed = top.explained < 0.3;
+        return Outcome {
+            row: format!("{head} | - | - | - | - ({})", d.verdict),
+            found: None,
+            inside: None,
+            fitted: None,
+            unclaimed: Some(unclaimed),
+        };
+    };
+    let named = top.effect == name
+        || d.ensemble
+            .undecided
+            .iter()
+            .any(|p| p[0] == top.effect && p[1] == name);
+    let estimate = d
+        .ranking
+        .iter()
+        .find(|r| r.effect == name)
+        .and_then(|r| r.estimate.get(param).copied());
+    let c = calibrate::calibrate(&s, name, estimate, 6, |_| {}).unwrap();
+    let params = if param.is_empty() {
+        BTreeMap::new()
+    } else {
+        BTreeMap::from([(param.to_string(), v)])
+    };
+    let floors: Vec<f64> = s
+        .score_ensemble(Some(name), &params, c.packings.len(), "truth")
+        .into_iter()
+        .map(|r| r.unwrap().error)
+        .collect();
+    let floor = floors.iter().sum::<f64>() / floors.len() as f64;
+    let interval = c.interval.get(param).copied();
+    let fitted = c.params.get(param).copied();
+    Outcome {
+        row: format!(
+            "{head} | {} | {} | {:.4} -> {:.4} | {floor:.4}",
+            estimate.map_or("-".into(), |e| format!("{e:.4e}")),
+            match (fitted, interval) {
+                (Some(f), Some([lo, hi])) => format!("{f:.4e} [{lo:.4e}, {hi:.4e}]"),
+                _ => "on".into(),
+            },
+            c.error_before,
+            c.error_after
+        ),
+        found: Some(named),
+        inside: interval.map(|[lo, hi]| lo <= v && v <= hi),
+        fitted: Some(c.error_after <= 1.5 * floor),
+        unclaimed: None,
+    }
+}
+
+/// A distortion outside the catalogue, written into the measurements.
+fn distort(csv: &std::path::Path, h: Hidden, rng: &mut rand_pcg::Pcg64) {
+    let (column, scale, offset) = match h {
+        Hidden::StrainScale(lo, hi) => ("gamma_pct", rng.gen_range(lo..=hi), 0.0),
+        Hidden::LoadCellOffset(lo, hi) => ("sigma_v_kpa", 1.0, rng.gen_range(lo..=hi)),
+        _ => return,
+    };
+    let text = std::fs::read_to_string(csv).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let k = header.split(',').position(|c| c == column).unwrap();
+    let mut out = vec![header.to_string()];
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        let x: f64 = f[k].parse().unwrap();
+        f[k] = format!("{}", x * scale + offset);
+        out.push(f.join(","));
+    }
+    std::fs::write(csv, out.join("\n") + "\n").unwrap();
+    // the offset reads in the sidecar's sigma'_v0 too, as the laboratory logged it
+    let side = sheardem::lab::measured::sidecar(csv);
+    if offset != 0.0 && side.is_file() {
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+        if let Some(s0) = v["sigma_v0_kpa"].as_f64() {
+            v["sigma_v0_kpa"] = (s0 + offset).into();
+        }
+        std::fs::write(&side, v.to_string()).unwrap();
+    }
+}

@@ -11,6 +11,7 @@ mod fuzz;
 mod guard;
 mod lab;
 mod lab_draw;
+mod lab_hidden;
 mod measure;
 mod protocol;
 mod report;

@@ -1,0 +1,252 @@
+//! The hidden-effect suite on the lab box: catalogued effects hidden in measurements of
+//! another packing, a user's own effect, and nothing hidden; diagnose and calibrate must find
+//! each as the lab loop's claims say.
+use crate::common::*;
+use sheardem::lab::measured::Measured;
+
+#[path = "../examples/load_cell_crosstalk.rs"]
+#[allow(dead_code)]
+mod load_cell_crosstalk;
+
+/// The hidden-effect tests' laboratory: `scenario` run on packing `seed`, logged at 200 points
+/// with 1.5 % noise into `out`, and read back.
+fn lab_data(
+    scenario: sheardem::scenario::shear::ShearScenario,
+    dir: &std::path::Path,
+    seed: u64,
+    out: &std::path::Path,
+) -> Measured {
+    use sheardem::lab::synth;
+    let logger = synth::Logger {
+        seed,
+        noise: 0.015,
+        points: 200,
+    };
+    synth::synthesize(
+        scenario,
+        dir,
+        &sheardem::effects::builtin(),
+        logger,
+        out,
+        sheardem::protocol::progress::Progress::silent(),
+    )
+    .unwrap();
+    sheardem::lab::measured::read(out).unwrap()
+}
+
+/// One hidden effect of the suite: catalogue name, parameter (empty for a switch) and the
+/// range its value is drawn from (inside the catalogue's).
+struct Hidden {
+    effect: &'static str,
+    param: &'static str,
+    range: (f64, f64),
+}
+
+/// The issue's bar for several catalogued effects at once, on the small dense lab box: for
+/// each, measurements from another packing (seed + 1000) with 1.5 % noise and the effect
+/// hidden at a value drawn by a seeded generator; diagnose must rank it first (or name it
+/// beside the first in a pair its ensemble cannot tell apart), calibrate (from diagnose's
+/// estimate, on three packings) must put the truth inside its 90 % interval, at least halve
+/// the ensemble's error and end within 1.5 x of the floor (the true model on the same
+/// packings against the same data). Measurements with nothing hidden must not be claimed by
+/// any effect. `lab_draw.rs` asks the same of packings and values drawn at random. Measurements
+/// of a user's effect (`examples/load_cell_crosstalk.rs`: the vertical load cell picks up
+/// the shear force, coefficient 1) must not be claimed by the built-in catalogue, and once
+/// the effect is registered diagnose must rank it first and calibrate bring the error down.
+/// The probe runs do not depend on the data, so one study serves every data set (the user's
+/// effect only adds its own probes and calibration).
+#[test]
+fn hidden_effects_are_ranked_first_and_recovered() {
+    use rand::{Rng, SeedableRng};
+    use rayon::prelude::*;
+    use sheardem::lab::{calibrate, diagnose, probe::Study};
+    use sheardem::protocol::progress::Progress;
+    let t = tmp();
+    let path = root().join("scenarios/quick/shear_box/lab-box.toml");
+    let dir = path.parent().unwrap().to_path_buf();
+    let load = |set: &[String]| load_shear(&path, set);
+    let suite = [
+        Hidden {
+            effect: "rolling_resistance",
+            param: "mu_r",
+            range: (0.04, 0.08),
+        },
+        Hidden {
+            effect: "vertical_compliance",
+            param: "stiffness_n_m",
+            range: (1.5e7, 4e7),
+        },
+        Hidden {
+            effect: "cap_friction",
+            param: "mu",
+            range: (0.15, 0.3),
+        },
+        Hidden {
+            effect: "cap_glue",
+            param: "",
+            range: (1.0, 1.0),
+        },
+        // a drive friction of 20 N (the catalogue's probe) is lost in this box's packing
+        // scatter; from about 600 N (80 kPa on its 85 mm square, half its peak tau) it stands
+        // out, and diagnose has to reach beyond the probe to find it
+        Hidden {
+            effect: "device_friction",
+            param: "force_n",
+            range: (600.0, 1200.0),
+        },
+    ];
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(2026);
+    let drawn: Vec<(&Hidden, f64)> = suite
+        .iter()
+        .map(|h| (h, rng.gen_range(h.range.0..=h.range.1)))
+        .collect();
+    // a knob (cap friction, rolling resistance) is hidden through its scenario keys, a
+    // runtime effect through [effects]
+    let catalogue = sheardem::effects::builtin();
+    let set = |h: &Hidden, v: f64| -> Vec<String> {
+        let info = catalogue.info(h.effect).unwrap();
+        if info.is_knob() {
+            info.overrides(&std::collections::BTreeMap::from([(
+                h.param.to_string(),
+                v,
+            )]))
+        } else if h.param.is_empty() {
+            vec![format!("effects.{}.enabled=true", h.effect)]
+        } else {
+            vec![format!("effects.{}.{}={v}", h.effect, h.param)]
+        }
+    };
+    // the data sets, the last with nothing hidden
+    let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| set(h, *v)).collect();
+    sets.push(Vec::new());
+    let seed = load(&[]).seed + 1000;
+    // and the measurements of a user's effect, the load cell's crosstalk (coefficient 1)
+    let (data, crosstalk): (Vec<_>, _) = rayon::join(
+        || {
+            sets.par_iter()
+                .enumerate()
+                .map(|(i, s)| lab_data(load(s), &dir, seed, &t.path().join(format!("lab-{i}.csv"))))
+                .collect()
+        },
+        || load_cell_crosstalk::synthesize(&path, &t.path().join("lab-crosstalk.csv"), 1.0, 0.015),
+    );
+    let base = Study::new(
+        load(&[]),
+        &dir,
+        data[0].clone(),
+        &t.path().join("study"),
+        None,
+        &mut Progress::silent(),
+    )
+    .unwrap();
+    let mut table = vec![
+        "effect | truth | rank | explained | estimate | fitted [interval] | ensemble error before -> after | floor"
+            .to_string(),
+    ];
+    let mut failed = Vec::new();
+    for (i, (h, truth)) in drawn.iter().enumerate() {
+        let s = base
+            .with_measured(data[i].clone(), &t.path().join(h.effect))
+            .unwrap();
+        let d = diagnose::diagnose(&s).unwrap();
+        let rank = 1 + d.ranking.iter().position(|r| r.effect == h.effect).unwrap();
+        let me = &d.ranking[rank - 1];
+        let estimate = me.estimate.get(h.param).copied();
+        let c = calibrate::calibrate(&s, h.effect, estimate, 6, |_| {}).unwrap();
+        let fitted = c.params.get(h.param).copied().unwrap_or(f64::NAN);
+        let params = if h.param.is_empty() {
+            Default::default()
+        } else {
+            std::collections::BTreeMap::from([(h.param.to_string(), *truth)])
+        };
+        // the floor: the true model on calibrate's ensemble of packings
+        let floors: Vec<f64> = s
+            .score_ensemble(Some(h.effect), &params, c.packings.len(), "floor")
+            .into_iter()
+            .map(|r| r.unwrap().error)
+            .collect();
+        let floor = floors.iter().sum::<f64>() / floors.len() as f64;
+        let inside = c
+            .interval
+            .get(h.param)
+            .map(|[lo, hi]| lo <= truth && truth <= hi);
+        table.push(format!(
+            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | {fitted:.4e} {} | {:.4} -> {:.4} | {floor:.4}",
+            h.effect,
+            d.ranking[0].effect,
+            me.explained,
+            estimate.unwrap_or(f64::NAN),
+            match c.interval.get(h.param) {
+                Some([lo, hi]) => format!("[{lo:.4e}, {hi:.4e}]"),
+                None => String::new(),
+            },
+            c.error_before,
+            c.error_after
+        ));
+        // first, or named beside the first in a pair the ensemble cannot tell apart
+        let named = rank == 1
+            || d.ensemble
+                .undecided
+                .iter()
+                .any(|p| p[0] == d.ranking[0].effect && p[1] == h.effect);
+        // the issue's bar: named, the truth inside the interval, the ensemble's error within
+        // 1.5 x of the true model's on the same packings (and at least halved)
+        if !named
+            || inside == Some(false)
+            || c.error_before < 2.0 * c.error_after
+            || c.error_after > 1.5 * floor
+        {
+            failed.push(h.effect);
+        }
+    }
+    // nothing hidden: nothing claimed
+    let s = base
+        .with_measured(data.last().unwrap().clone(), &t.path().join("nothing"))
+        .unwrap();
+    let d = diagnose::diagnose(&s).unwrap();
+    table.push(format!(
+        "nothing hidden: error {:.4}, scatter {:.4}, largest share {:.2} ({}); {}",
+        d.baseline_error, d.scatter, d.ranking[0].explained, d.ranking[0].effect, d.verdict
+    ));
+    if d.ranking.iter().any(|r| r.explained >= 0.2) {
+        failed.push("nothing hidden");
+    }
+    // a user's own effect: with the built-in catalogue nothing may claim the data; once it
+    // is registered through the same door it must come first, with a real share of the error
+    // (on this box it reaches the packing scatter beside friction_schedule, and its lower
+    // error ranks it first), and calibrate must bring the error down
+    let s = base
+        .with_measured(crosstalk.unwrap(), &t.path().join("crosstalk"))
+        .unwrap();
+    let w = load_cell_crosstalk::walk_study(s).unwrap();
+    let (top, found, c) = (
+        &w.builtin.ranking[0],
+        &w.extended.ranking[0],
+        &w.calibration,
+    );
+    table.push(format!(
+        "a user's effect: built-in catalogue, largest share {:.2} ({}); registered, {} first \
+         with {:.2}; calibrated coefficient {:.3} (truth 1), error {:.4} -> {:.4}",
+        top.explained,
+        top.effect,
+        found.effect,
+        found.explained,
+        c.params.get("coefficient").copied().unwrap_or(f64::NAN),
+        c.error_before,
+        c.error_after
+    ));
+    if top.explained >= 0.3
+        || !w
+            .builtin
+            .verdict
+            .contains("no effect in the catalogue explains")
+        || found.effect != load_cell_crosstalk::NAME
+        || found.explained <= 0.1
+        || c.error_after >= 0.6 * c.error_before
+    {
+        failed.push("a user's effect");
+    }
+    let table = table.join("\n");
+    eprintln!("{table}");
+    assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
+}

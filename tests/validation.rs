@@ -121,6 +121,32 @@ fn seed_a_collected_run_is_thinned_and_judged() {
     assert!(line("r_u at 10 %: positive").contains("| reproduced |"));
     // rows of other scenarios have no run
     assert!(md.contains("| no committed run | | | not run |"));
+
+    // the same curves as a C-4 run: its stress ratio almost doubles from 3.75 % (14.5 / 34.4)
+    // to 10 % (50 / 60), the strain hardening the seed's C-4 does not show
+    sheardem_ok(&[
+        "validate",
+        "--collect",
+        run.to_str().unwrap(),
+        "--name",
+        "c4-s4",
+        "--scenario",
+        "steel/C-4",
+        "--results",
+        r,
+        "--out",
+        d,
+        "--machine",
+        "test",
+    ]);
+    let md = std::fs::read_to_string(&doc).unwrap();
+    let hardening = md
+        .lines()
+        .find(|l| l.contains("no strain hardening") && l.contains("c4-s4"))
+        .unwrap_or_else(|| panic!("no hardening line:\n{md}"));
+    let value: f64 = hardening.split('|').nth(6).unwrap().trim().parse().unwrap();
+    assert!((value - 0.97).abs() < 0.03, "{hardening}");
+    assert!(hardening.contains("**not reproduced**"), "{hardening}");
 }
 
 #[test]

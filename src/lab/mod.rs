@@ -25,6 +25,7 @@ pub mod pool;
 pub mod probe;
 mod probe_cluster;
 mod ranking;
+mod search;
 pub mod slurm;
 mod specimens;
 pub mod sweep;

@@ -10,12 +10,14 @@
 //!   last row of a test that reached 10 %;
 //! - the ring profile error: RMS over the free rings (those moving with neither cap) of
 //!   (ring ux - ideal ux) / cap ux, the ideal falling linearly from the bottom cap's
-//!   displacement to zero at the top cap, at the output row nearest the strain named.
+//!   displacement to zero at the top cap, at the output row nearest the strain named;
+//! - strain hardening after 3.75 %: the boundary's tau / sigma'_v at the last row of a test
+//!   that reached 10 % over its value at the first row at or past 3.75 %, less one.
 use super::RunData;
 use crate::report::Table;
 
 /// Every quantity [`compute`] knows.
-pub const KNOWN: [&str; 18] = [
+pub const KNOWN: [&str; 19] = [
     "phi_peak_deg",
     "phi_pt_deg",
     "phi_ultimate_deg",
@@ -34,6 +36,7 @@ pub const KNOWN: [&str; 18] = [
     "gamma_max_after_10_cycles_pct",
     "ring_profile_error_0.5pct",
     "ring_profile_error_3.75pct",
+    "stress_ratio_hardening_after_3.75pct",
 ];
 
 /// The strain a test must reach for its "at 10 %" numbers (%).
@@ -99,6 +102,12 @@ pub fn compute(quantity: &str, run: &RunData) -> Option<f64> {
         }
         "ring_profile_error_0.5pct" => ring_profile_error(run, 0.5),
         "ring_profile_error_3.75pct" => ring_profile_error(run, 3.75),
+        "stress_ratio_hardening_after_3.75pct" if monotonic && reached(s, TEN_PCT) => {
+            let (g, tau, sv) = (s.col("gamma_pct"), s.col("tau_kpa"), s.col("sigma_v_kpa"));
+            let i = g.iter().position(|x| *x >= 3.75)?;
+            let ratio = |k: usize| (sv[k] > 0.0).then(|| tau[k].abs() / sv[k]);
+            Some(ratio(g.len() - 1)? / ratio(i)? - 1.0)
+        }
         _ => None,
     }
 }

@@ -238,8 +238,8 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     );
     assert!(lo <= fitted && fitted <= hi);
     // this loose box liquefies by 0.6 % and its error jumps with the friction (the tutorial
-    // shows 0.14, 0.04, 0.23 at 0.111, 0.124, 0.136), so the fit is only asked to stay in
-    // the range of a rough wall; the lab box's suite asks 25 % of the effects it hides
+    // shows 0.087, 0.212, 0.171 at 0.099, 0.085, 0.124), so the fit is only asked to stay in
+    // the range of a rough wall; the lab box's suites ask the truth inside the interval
     assert!(fitted > 0.05 && fitted < 0.4, "fitted mu {fitted}");
     // the calibrated scenario is written beside the runs and loads with the fitted friction,
     // under its one name, the scenario key

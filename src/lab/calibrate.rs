@@ -13,7 +13,7 @@
 //! parameter of one more packing, which the laboratory's specimen is. Switches are compared
 //! on against off on the ensemble. Every evaluation is in the history with its errors.
 use super::parabola::surrogate_minimum;
-use super::probe::{ClusterLog, Study, StudyRun};
+use super::probe::{ClusterLog, Study};
 use super::search::{bracket, first_round, grown, refine_round};
 use crate::effects::{EffectInfo, Param};
 use crate::error::{bail, Result};
@@ -128,31 +128,19 @@ impl Ensemble<'_> {
     /// The runs of the points `xs` (`None`: a switch on; with `as_is`, the scenario as it
     /// is), every point on every packing, in one batch; the points' iterations in order.
     fn eval(&self, xs: &[Option<f64>], n0: usize, as_is: bool) -> Vec<Iteration> {
-        let model = self.study.model_seed();
+        let params_at = |x: &Option<f64>| match (x, self.info.params.first()) {
+            (Some(x), Some(p)) => BTreeMap::from([(p.name.to_string(), *x)]),
+            _ => BTreeMap::new(),
+        };
         let mut runs = Vec::new();
         for (i, x) in xs.iter().enumerate() {
+            let (effect, tag) = if as_is {
+                (None, "calibrate-before".to_string())
+            } else {
+                (Some(self.effect), format!("calibrate-{:02}", n0 + i))
+            };
             for &seed in &self.seeds {
-                let other = (seed != model).then_some(seed);
-                runs.push(match (x, self.info.params.first()) {
-                    _ if as_is => match other {
-                        None => StudyRun::AsIs {
-                            tag: "calibrate-before".into(),
-                        },
-                        Some(seed) => StudyRun::Packing { seed },
-                    },
-                    (x, p) => StudyRun::Probe {
-                        effect: self.effect.into(),
-                        params: match (x, p) {
-                            (Some(x), Some(p)) => BTreeMap::from([(p.name.to_string(), *x)]),
-                            _ => BTreeMap::new(),
-                        },
-                        tag: match other {
-                            None => format!("calibrate-{:02}", n0 + i),
-                            Some(s) => format!("calibrate-{:02}-packing-{s}", n0 + i),
-                        },
-                        seed: other,
-                    },
-                });
+                runs.push(self.study.run_on(effect, &params_at(x), &tag, seed));
             }
         }
         let mut scored = self.study.run_batch(&runs).into_iter();
@@ -169,10 +157,7 @@ impl Ensemble<'_> {
                         }
                     }
                 }
-                let params = match (x, self.info.params.first()) {
-                    (Some(x), Some(p)) => BTreeMap::from([(p.name.to_string(), *x)]),
-                    _ => BTreeMap::new(),
-                };
+                let params = params_at(x);
                 let error = errors.iter().sum::<f64>() / errors.len() as f64;
                 Iteration {
                     params,

@@ -60,17 +60,9 @@ pub fn judge(
     let mut runs = Vec::new();
     for &i in &chosen {
         let r = &ranking[i];
+        let tag = format!("{}-ensemble", r.effect);
         for &s in &packings {
-            let other = (s != model).then_some(s);
-            runs.push(super::plan::StudyRun::Probe {
-                effect: r.effect.clone(),
-                params: r.estimate.clone(),
-                tag: match other {
-                    None => format!("{}-ensemble", r.effect),
-                    Some(s) => format!("{}-ensemble-packing-{s}", r.effect),
-                },
-                seed: other,
-            });
+            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
         }
     }
     let mut results = study.run_batch(&runs).into_iter().zip(&runs);

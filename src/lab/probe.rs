@@ -282,28 +282,38 @@ impl Study {
         k: usize,
         tag: &str,
     ) -> Vec<Result<Scored>> {
-        let model = self.model_seed();
         let runs: Vec<StudyRun> = self
             .ensemble_seeds(k)
             .into_iter()
-            .map(|s| {
-                let other = (s != model).then_some(s);
-                match (effect, other) {
-                    (None, None) => StudyRun::AsIs { tag: tag.into() },
-                    (None, Some(seed)) => StudyRun::Packing { seed },
-                    (Some(e), _) => StudyRun::Probe {
-                        effect: e.into(),
-                        params: params.clone(),
-                        tag: match other {
-                            None => tag.into(),
-                            Some(s) => format!("{tag}-packing-{s}"),
-                        },
-                        seed: other,
-                    },
-                }
-            })
+            .map(|s| self.run_on(effect, params, tag, s))
             .collect();
         self.run_batch(&runs)
+    }
+
+    /// The run of `effect` at `params` (None: the scenario as it is) on packing `seed`: in
+    /// sub-folder `tag` on the model's packing, `TAG-packing-SEED` on another (the scenario
+    /// as it is there is that packing's `packing-SEED`).
+    pub fn run_on(
+        &self,
+        effect: Option<&str>,
+        params: &BTreeMap<String, f64>,
+        tag: &str,
+        seed: u64,
+    ) -> StudyRun {
+        let other = (seed != self.model_seed()).then_some(seed);
+        match (effect, other) {
+            (None, None) => StudyRun::AsIs { tag: tag.into() },
+            (None, Some(seed)) => StudyRun::Packing { seed },
+            (Some(e), _) => StudyRun::Probe {
+                effect: e.into(),
+                params: params.clone(),
+                tag: match other {
+                    None => tag.into(),
+                    Some(s) => format!("{tag}-packing-{s}"),
+                },
+                seed: other,
+            },
+        }
     }
 
     /// One run, made on this machine unless it was made before; scored.

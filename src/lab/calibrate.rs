@@ -309,9 +309,6 @@ struct Spread<'a> {
     open: (bool, bool),
 }
 
-/// Two-sided 90 % Student t quantiles for 1 to 8 degrees of freedom (the normal's beyond).
-const T90: [f64; 8] = [6.314, 2.920, 2.353, 2.132, 2.015, 1.943, 1.895, 1.860];
-
 /// The best point (the surrogate's minimum when it is within the ensemble's standard error of
 /// the best point tried, else the best point tried), the packings' own estimates and the
 /// interval they give. Fails when every point with the effect failed.
@@ -377,10 +374,8 @@ fn finish(
         let mean = own.iter().sum::<f64>() / n;
         let sd =
             (own.iter().map(|u| (u - mean) * (u - mean)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
-        let t = T90
-            .get(own.len().saturating_sub(2))
-            .copied()
-            .unwrap_or(1.645);
+        // two-sided 90 %
+        let t = super::student::upper_quantile(own.len().saturating_sub(1), 0.05);
         // never narrower than the points tried around the estimate
         let mut us: Vec<f64> = pts.iter().map(|q| q.0).collect();
         us.sort_by(f64::total_cmp);

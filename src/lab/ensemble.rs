@@ -14,9 +14,6 @@ use std::collections::BTreeMap;
 /// How many of the best candidates the ensemble judges.
 pub const JUDGED: usize = 3;
 
-/// One-sided 90 % Student t quantiles for 1 to 8 degrees of freedom (the normal's beyond).
-const T90: [f64; 8] = [3.078, 1.886, 1.638, 1.533, 1.476, 1.440, 1.415, 1.397];
-
 /// The ensemble's verdict on the best candidates.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Judged {
@@ -139,7 +136,7 @@ pub fn apart(d: &[f64]) -> bool {
     }
     let m = d.iter().sum::<f64>() / n;
     let sd = (d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt();
-    let t = T90.get(d.len() - 2).copied().unwrap_or(1.282);
+    let t = super::student::upper_quantile(d.len() - 1, 0.10);
     m > t * sd / n.sqrt() && m > 0.0
 }
 

@@ -9,7 +9,8 @@
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
 //!   packings ([`ensemble`]);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
-//! - [`calibrate`]: fit the chosen effect's parameter;
+//! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
+//!   (`student`: the t quantiles behind it and the ensemble's paired test);
 //! - [`sweep`]: one scenario over a product of key values and packing seeds;
 //! - [`executor`]: where a study's runs go (this machine, or Slurm), with [`slurm`] (a
 //!   round of runs as one job array) and [`task`] (what one array task does).
@@ -28,6 +29,7 @@ mod ranking;
 mod search;
 pub mod slurm;
 mod specimens;
+mod student;
 pub mod sweep;
 pub mod synth;
 pub mod task;

@@ -9,7 +9,7 @@ fn central(t: f64, df: usize) -> f64 {
     let c2 = c * c;
     let mut term = 1.0;
     let mut sum = 1.0;
-    if df % 2 == 0 {
+    if df.is_multiple_of(2) {
         // sin(theta) (1 + 1/2 cos^2 + 1.3/(2.4) cos^4 + ...), df/2 terms
         for j in 1..df / 2 {
             term *= (2 * j - 1) as f64 / (2 * j) as f64 * c2;

@@ -277,3 +277,76 @@ fn a_prepared_specimen_shears_to_the_same_bytes_as_a_whole_run() {
     sheardem_ok(&args);
     assert!(files(&whole) == files(&prepared), "outputs differ");
 }
+
+/// A prepared specimen sheared at its scenario's timestep and at a shear stage's own
+/// (`shear.dt_s`, 1.75 x): both shear the same consolidated specimen (one preparation, the same
+/// void ratio and coordination), the longer step takes 1.75 x fewer steps after the fixed warm
+/// steps, and the time column stays physical time (both reach the target strain at the same
+/// time, to the height the warm steps leave). A shear timestep beyond the stable limit is refused on
+/// the prepared directory too, naming the key.
+#[test]
+fn a_prepared_specimen_shears_at_the_shear_stages_own_timestep() {
+    let t = tmp();
+    let prep = t.path().join("prep");
+    sheardem_ok(&[
+        "prepare",
+        SCENARIO,
+        "--out",
+        prep.to_str().unwrap(),
+        "--quiet",
+    ]);
+    let prepared: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(prep.join("prepare.json")).unwrap()).unwrap();
+    let prep_steps = prepared["steps"].as_u64().unwrap();
+    let shear = |name: &str, set: &[&str]| {
+        let dir = t.path().join(name);
+        std::fs::create_dir_all(dir.join("checkpoints")).unwrap();
+        std::fs::copy(
+            prep.join("checkpoints/consolidated.ckpt"),
+            dir.join("checkpoints/consolidated.ckpt"),
+        )
+        .unwrap();
+        let mut args: Vec<String> = ["run", SCENARIO, "--out", dir.to_str().unwrap(), "--resume"]
+            .map(String::from)
+            .to_vec();
+        for s in set {
+            args.extend(["--set".to_string(), s.to_string()]);
+        }
+        args.push("--quiet".into());
+        (dir, args)
+    };
+    let summary = |dir: &std::path::Path| -> serde_json::Value {
+        serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+    };
+    let run = |name: &str, set: &[&str]| {
+        let (dir, args) = shear(name, set);
+        let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+        sheardem_ok(&args);
+        let last = read_csv(&dir.join("shear.csv")).pop().unwrap();
+        (summary(&dir), f(&last, "time_s"))
+    };
+    let (same, t_same) = run("same", &[]);
+    let (long, t_long) = run("long", &["shear.dt_s=1.75e-6"]);
+    for key in ["void_ratio_consolidated", "coordination_consolidated"] {
+        assert_eq!(same[key], long[key], "{key}: one specimen");
+    }
+    let warm = 1000.0;
+    let steps = |s: &serde_json::Value| s["steps"].as_u64().unwrap() as f64 - prep_steps as f64;
+    let ratio = (steps(&same) - warm) / (steps(&long) - warm);
+    close(
+        "shear steps at 1e-6 s over those at 1.75e-6 s",
+        ratio,
+        1.75,
+        0.01,
+    );
+    // the heights after the warm steps differ by a few parts in 1e5
+    close(
+        "time to the target strain at 1.75e-6 s",
+        t_long,
+        t_same,
+        1e-3,
+    );
+    let (_, args) = shear("unstable", &["shear.dt_s=5e-6"]);
+    let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    expect_error(&args, "shear.dt_s = 5.0000e-6 s exceeds the stable limit");
+}

@@ -235,7 +235,8 @@ impl Engine {
         integrate::half_kick(&mut world.particles, dt, &world.glue_velocity);
         self.times.integrate += t.elapsed();
         world.steps += 1;
-        world.time = world.steps as f64 * dt;
+        // accumulated, so that a stage may change the timestep
+        world.time += dt;
         // often enough to catch an impact that lasts a few dozen steps, rare enough to cost
         // well under 1 % of a step
         if world.steps.is_multiple_of(GUARD_INTERVAL) {

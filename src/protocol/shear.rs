@@ -108,8 +108,19 @@ fn begin_shear(
         ..
     } = r;
     // the working friction and mu_r are in place since the end of consolidation; no local
-    // damping in shear
+    // damping in shear; the shear stage's own timestep, if it has one
     world.local_damping = 0.0;
+    if let Some(dt) = sh.dt_s {
+        // checked here too: a consolidated checkpoint may be sheared with another timestep
+        let critical = crate::engine::timestep::critical_timestep(
+            &world.particles,
+            &st.built.materials,
+            &world.interactions,
+        );
+        sc.simulation
+            .check_stage_timestep("shear.dt_s", dt, critical)?;
+        world.dt = dt;
+    }
     // the rings the top cap sits in, and those fixed below them, stay with it
     if sc.device.kind == "stacked_ring" {
         let (_, top_face) = boundary::cap_faces(world, device);

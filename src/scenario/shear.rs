@@ -294,6 +294,10 @@ pub struct ShearSpec {
     /// Strain path between ParaView snapshots in `vtk/` (%); 0 = none.
     #[serde(default = "snap")]
     pub snapshot_interval_strain_pct: f64,
+    /// Timestep of the shear stage (s); default `simulation.dt_s`. Checked against the
+    /// critical timestep like `simulation.dt_s`; the consolidated specimen is the same either
+    /// way, so runs that differ only by it shear one specimen.
+    pub dt_s: Option<f64>,
 }
 
 /// `[measurement]`: the measurement spheres MS1-MS13 (layout in

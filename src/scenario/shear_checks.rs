@@ -151,6 +151,11 @@ impl ShearSpec {
         if !(sh.target_strain_pct > 0.0) || !(sh.output_interval_strain_pct > 0.0) {
             bail!("shear.target_strain_pct and shear.output_interval_strain_pct must be positive");
         }
+        if let Some(dt) = sh.dt_s {
+            if !(dt > 0.0) || !dt.is_finite() {
+                bail!("shear.dt_s = {dt} must be a positive time (s)");
+            }
+        }
         Ok(())
     }
 }

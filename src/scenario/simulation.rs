@@ -154,11 +154,17 @@ impl SimulationSpec {
     /// The timestep against the critical one of the model as built: the one place a
     /// timestep is checked.
     pub fn check_timestep(&self, critical: f64) -> Result<()> {
-        let (dt, safety) = (self.dt_s, self.dt_safety);
+        self.check_stage_timestep("simulation.dt_s", self.dt_s, critical)
+    }
+
+    /// A stage's own timestep `dt`, read from `key` (`shear.dt_s`), against the critical one,
+    /// with the same safety fraction as [`SimulationSpec::check_timestep`].
+    pub fn check_stage_timestep(&self, key: &str, dt: f64, critical: f64) -> Result<()> {
+        let safety = self.dt_safety;
         if dt > safety * critical {
             bail!(
-                "simulation.dt_s = {dt:.4e} s exceeds the stable limit {:.4e} s ({safety} x the critical timestep \
-                 {critical:.4e} s); lower dt_s or, knowingly, raise simulation.dt_safety",
+                "{key} = {dt:.4e} s exceeds the stable limit {:.4e} s ({safety} x the critical timestep \
+                 {critical:.4e} s); lower {key} or, knowingly, raise simulation.dt_safety",
                 safety * critical
             );
         }

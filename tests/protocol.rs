@@ -347,19 +347,44 @@ fn shear_box_scenario_runs_with_rigid_walls() {
 }
 
 #[test]
-fn rerun_with_the_same_seed_is_identical_for_any_thread_count() {
+fn a_rerun_with_the_same_seed_repeats_the_run_to_the_bit() {
+    // a run stopped at 0.3 % on one thread against the whole quick run (its own process, all
+    // cores): the same preparation, and the same rows up to the shorter run's stop row. A
+    // 1,000-sphere specimen steps on one thread whatever --threads says; the parallel stage
+    // is held to the serial bits in ringpack.rs
     let a = quick(
         "steel/A-1",
         &["--set", "shear.target_strain_pct=0.3", "--threads", "1"],
     );
-    let b = quick(
-        "steel/A-1",
-        &["--set", "shear.target_strain_pct=0.3", "--threads", "2"],
+    let b = quick("steel/A-1", &[]);
+    let lines = |r: &Run, file: &str| -> Vec<String> {
+        std::fs::read_to_string(r.dir.join(file))
+            .unwrap()
+            .lines()
+            .map(String::from)
+            .collect()
+    };
+    assert!(
+        lines(a, "consolidation.csv") == lines(b, "consolidation.csv"),
+        "consolidation.csv differs between reruns"
     );
-    for file in ["shear.csv", "rings.csv", "consolidation.csv"] {
-        let x = std::fs::read(a.dir.join(file)).unwrap();
-        let y = std::fs::read(b.dir.join(file)).unwrap();
-        assert!(x == y, "{file} differs between reruns");
+    let stop = a.shear.last().map(|row| f(row, "gamma_pct")).unwrap();
+    assert!(stop >= 0.3 && b.shear.len() > a.shear.len());
+    for file in ["shear.csv", "rings.csv"] {
+        // every row logged before the shorter run's stop
+        let (x, y) = (lines(a, file), lines(b, file));
+        let before: Vec<&String> = x
+            .iter()
+            .filter(|l| {
+                let g = l.split(',').nth(if file == "shear.csv" { 2 } else { 1 });
+                g.and_then(|g| g.parse::<f64>().ok()).is_none_or(|g| g < stop)
+            })
+            .collect();
+        assert!(before.len() > 3, "{file}: {} rows", before.len());
+        assert!(
+            before.iter().zip(&y).all(|(p, q)| *p == q),
+            "{file} differs between reruns"
+        );
     }
     // and the contract's first columns are there
     let header: Vec<&String> = a.shear[0].keys().collect();

@@ -174,6 +174,44 @@ fn analytic_fabric_of_a_simple_cubic_lattice_is_isotropic() {
     assert_eq!(s.fabric_strong, Matrix3::zeros());
 }
 
+/// Strong contacts are the seed's: force magnitude one standard deviation above the mean
+/// (4.5). Six contacts along x carry 1 N, two along y 2 N, two along z 4 N: the mean is 1.8 N
+/// and the standard deviation 1.166 N, so only the z contacts are strong (a threshold at the
+/// mean would take y too, and give Phi_yy = Phi_zz = 1/2).
+#[test]
+fn analytic_strong_contacts_are_one_standard_deviation_above_the_mean() {
+    let pos: Vec<V> = (0..11).map(|k| V::new(0.1 * k as f64, 0.0, 0.0)).collect();
+    let rad = vec![0.01; 11];
+    let c: Vec<Contact> = (0..10)
+        .map(|k| {
+            let (n, f) = match k {
+                0..=5 => (V::x(), 1.0),
+                6 | 7 => (V::y(), 2.0),
+                _ => (V::z(), 4.0),
+            };
+            Contact {
+                i: k,
+                j: Some(k + 1),
+                point: V::new(0.1 * k as f64, 0.0, 0.0),
+                normal: n,
+                branch: n * 0.02,
+                force: -n * f,
+                normal_force: f,
+                overlap_volume: 0.0,
+            }
+        })
+        .collect();
+    let s = sample(&pos, &rad, &c, V::zeros(), 5.0);
+    let mut zz = Matrix3::zeros();
+    zz[(2, 2)] = 1.0;
+    assert!(
+        (s.fabric_strong - zz).norm() < 1e-12,
+        "strong fabric {}",
+        s.fabric_strong
+    );
+    assert!((s.fabric[(0, 0)] - 0.6).abs() < 1e-12);
+}
+
 #[test]
 fn fabric_of_a_random_packing_is_near_isotropic() {
     // the settled benchmark bed: 10,636 spheres poured into a cylinder

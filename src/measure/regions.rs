@@ -11,7 +11,8 @@
 //!   (v_p - v_mean = L (x_p - x_mean)); the strain rate is -(L + L^T)/2, compression positive;
 //! - coordination Z = mean number of contacts of the bodies with centres inside;
 //! - fabric Phi_ij = mean n_i n_j over the contacts inside, and the same over the strong
-//!   contacts (normal force above the region's mean).
+//!   contacts: those whose force magnitude is one standard deviation above the mean of the
+//!   region's contacts (the seed's definition, 4.5).
 //!
 //! [`Derived`] turns a sample into the seed's figures: principal stresses, the angles of the
 //! major principal axes of stress and strain rate to the vertical plane YZ, the Mohr-plane
@@ -197,7 +198,7 @@ pub fn measure(region: &MeasurementSphere, bodies: Bodies, contacts: &[Contact])
     let mut stress = Matrix3::zeros();
     let mut fabric = Matrix3::zeros();
     let mut n_in = 0usize;
-    let mut fn_sum = 0.0;
+    let (mut f_sum, mut f2_sum) = (0.0, 0.0);
     for c in contacts {
         per_body[c.i] += 1;
         if let Some(j) = c.j {
@@ -209,16 +210,19 @@ pub fn measure(region: &MeasurementSphere, bodies: Bodies, contacts: &[Contact])
         solid -= c.overlap_volume;
         stress -= c.force * c.branch.transpose();
         fabric += c.normal * c.normal.transpose();
-        fn_sum += c.normal_force;
+        let f = c.force.norm();
+        f_sum += f;
+        f2_sum += f * f;
         n_in += 1;
     }
     let mut strong = Matrix3::zeros();
     let mut n_strong = 0usize;
     if n_in > 0 {
         fabric /= n_in as f64;
-        let mean = fn_sum / n_in as f64;
+        let mean = f_sum / n_in as f64;
+        let sd = (f2_sum / n_in as f64 - mean * mean).max(0.0).sqrt();
         for c in contacts {
-            if c.normal_force > mean && region.contains(&c.point) {
+            if c.force.norm() > mean + sd && region.contains(&c.point) {
                 strong += c.normal * c.normal.transpose();
                 n_strong += 1;
             }

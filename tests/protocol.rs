@@ -377,7 +377,8 @@ fn a_rerun_with_the_same_seed_repeats_the_run_to_the_bit() {
             .iter()
             .filter(|l| {
                 let g = l.split(',').nth(if file == "shear.csv" { 2 } else { 1 });
-                g.and_then(|g| g.parse::<f64>().ok()).is_none_or(|g| g < stop)
+                g.and_then(|g| g.parse::<f64>().ok())
+                    .is_none_or(|g| g < stop)
             })
             .collect();
         assert!(before.len() > 3, "{file}: {} rows", before.len());

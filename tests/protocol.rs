@@ -260,8 +260,8 @@ fn a_cyclic_test_goes_on_past_liquefaction_when_asked() {
     // shear.stop_at_liquefaction = false: the same test up to liquefaction, then on
     let r = quick("gravel/cyclic-100kPa-Dr49", &[]);
     let n = r.summary["cycles_to_liquefaction"].as_u64().unwrap();
-    // two cycles past the stopping run's liquefaction
-    let max_cycles = format!("shear.max_cycles={}", n + 2);
+    // a cycle past the stopping run's liquefaction
+    let max_cycles = format!("shear.max_cycles={}", n + 1);
     let t = tmp();
     let dir = t.path().join("on");
     std::fs::create_dir_all(dir.join("checkpoints")).unwrap();

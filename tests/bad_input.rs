@@ -126,13 +126,13 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
         ),
         (
             "shear-dt.toml",
-            good.replace("mode = \"monotonic\"", "mode = \"monotonic\"\ndt_s = -1e-06"),
+            good.replace("dt_s = 1.75e-6", "dt_s = -1e-06"),
             "shear.dt_s = -0.000001 must be a positive time",
         ),
         (
             // the shear stage's own timestep is checked like the scenario's
             "shear-dt-critical.toml",
-            good.replace("mode = \"monotonic\"", "mode = \"monotonic\"\ndt_s = 5e-06"),
+            good.replace("dt_s = 1.75e-6", "dt_s = 5e-06"),
             "shear.dt_s = 5.0000e-6 s exceeds the stable limit",
         ),
         (

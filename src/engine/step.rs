@@ -235,8 +235,9 @@ impl Engine {
         integrate::half_kick(&mut world.particles, dt, &world.glue_velocity);
         self.times.integrate += t.elapsed();
         world.steps += 1;
-        // accumulated, so that a stage may change the timestep
-        world.time += dt;
+        // steps x dt, the same bits in every run and resume; a stage that changes the step
+        // (shear.dt_s) measures its own time from its start (shear.csv's time_s)
+        world.time = world.steps as f64 * dt;
         // often enough to catch an impact that lasts a few dozen steps, rare enough to cost
         // well under 1 % of a step
         if world.steps.is_multiple_of(GUARD_INTERVAL) {

@@ -439,10 +439,7 @@ pub(crate) fn consolidate_stages(
         let critical =
             timestep::critical_timestep(&w.particles, &st.built.materials, &w.interactions);
         sc.simulation.check_timestep(critical)?;
-        if let Some(dt) = sc.shear.dt_s {
-            sc.simulation
-                .check_stage_timestep("shear.dt_s", dt, critical)?;
-        }
+        super::shear::check_shear_timestep(sc, critical)?;
     }
 
     // preparation and consolidation, with void-ratio targeting

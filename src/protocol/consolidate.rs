@@ -439,7 +439,7 @@ pub(crate) fn consolidate_stages(
         let critical =
             timestep::critical_timestep(&w.particles, &st.built.materials, &w.interactions);
         sc.simulation.check_timestep(critical)?;
-        super::shear::check_shear_timestep(sc, critical)?;
+        sc.check_shear_timestep(critical)?;
     }
 
     // preparation and consolidation, with void-ratio targeting

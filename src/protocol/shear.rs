@@ -117,7 +117,7 @@ fn begin_shear(
             &st.built.materials,
             &world.interactions,
         );
-        check_shear_timestep(sc, critical)?;
+        sc.check_shear_timestep(critical)?;
         world.dt = dt;
     }
     // the rings the top cap sits in, and those fixed below them, stay with it
@@ -292,20 +292,6 @@ fn record(
         }
     }
     Ok(ub)
-}
-
-/// The shear stage's own timestep, if the scenario gives one, against the critical timestep of
-/// the model as built (before the preparation, and again when a prepared specimen is sheared).
-pub(super) fn check_shear_timestep(
-    sc: &crate::scenario::shear::ShearScenario,
-    critical: f64,
-) -> Result<()> {
-    match sc.shear.dt_s {
-        Some(dt) => sc
-            .simulation
-            .check_stage_timestep("shear.dt_s", dt, critical),
-        None => Ok(()),
-    }
 }
 
 pub(super) fn shear_stage(

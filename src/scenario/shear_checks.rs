@@ -8,6 +8,18 @@ use super::simulation::Kind;
 use crate::error::{bail, Result};
 
 impl ShearScenario {
+    /// The shear stage's own timestep, if it has one, against the specimen's critical step
+    /// (by the rule of `simulation.dt_s`): checked before the preparation and again when a
+    /// prepared specimen is sheared.
+    pub fn check_shear_timestep(&self, critical: f64) -> Result<()> {
+        match self.shear.dt_s {
+            Some(dt) => self
+                .simulation
+                .check_stage_timestep("shear.dt_s", dt, critical),
+            None => Ok(()),
+        }
+    }
+
     /// Check every section; the first key out of its range is named.
     pub fn validate(&self) -> Result<()> {
         self.simulation.validate(Kind::Shear)?;

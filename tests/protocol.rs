@@ -500,7 +500,8 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
 /// Strong contact dashpots (damping ratio 0.1 in place of the restitution) on the lab box: a consolidation servo
 /// on PFC's scale, the springs only, overshoots every step (the dashpots add c / (k dt), about
 /// three times the springs, to its loop gain) and runs every increment to its step budget
-/// short of the target; one whose scale counts the dashpots consolidates to sigma'_v0.
+/// short of the target, and says so, naming the key; one whose scale counts the dashpots
+/// consolidates to sigma'_v0.
 #[test]
 fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
     let run = |servo: &'static str| {
@@ -539,5 +540,9 @@ fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
     );
     assert!(springs.0 < 0.95 * 200.0, "{springs:?}");
     assert!(springs.2.contains("after 100000 steps"), "{springs:?}");
+    // the run says why and names the key that cures it
+    let cure = "set consolidation.servo_dashpots = true";
+    assert!(springs.2.contains(cure), "{springs:?}");
+    assert!(!counted.2.contains(cure), "{counted:?}");
     assert!(2 * counted.1 < springs.1, "{counted:?} {springs:?}");
 }

@@ -137,25 +137,34 @@ impl Bodies {
     /// Sum the normal dashpot coefficients of the contacts of each body with a servo that
     /// counts them, in slot order; only for those, since each costs a square root a step.
     pub fn collect_dashpots(&mut self, world: &World, nb: &Neighbours) {
-        for b in &mut self.bodies {
-            b.damping = 0.0;
-            if !b
+        for b in 0..self.bodies.len() {
+            let counts = self.bodies[b]
                 .drive
                 .iter()
-                .any(|d| matches!(d, Drive::Servo(s) if s.dashpots))
-            {
-                continue;
-            }
-            for (s, c) in nb.wall_contact.iter().enumerate() {
-                let w = nb.ww[s];
-                if c.overlap > 0.0 && b.walls.iter().any(|x| x.0 == w) {
-                    let i = nb.wp[s] as usize;
-                    let p = &world.particles;
-                    let model = world.interactions.with_wall(w, p.material[i]);
-                    b.damping += model.normal_damping(p.mass[i], c.stiffness);
-                }
+                .any(|d| matches!(d, Drive::Servo(s) if s.dashpots));
+            self.bodies[b].damping = if counts {
+                self.dashpot_sum(b, world, nb)
+            } else {
+                0.0
+            };
+        }
+    }
+
+    /// The summed normal dashpot coefficient (N s/m) of the touching contacts of body `b`'s
+    /// walls, in slot order.
+    pub fn dashpot_sum(&self, b: BodyId, world: &World, nb: &Neighbours) -> f64 {
+        let walls = &self.bodies[b].walls;
+        let p = &world.particles;
+        let mut c = 0.0;
+        for (s, contact) in nb.wall_contact.iter().enumerate() {
+            let w = nb.ww[s];
+            if contact.overlap > 0.0 && walls.iter().any(|x| x.0 == w) {
+                let i = nb.wp[s] as usize;
+                let model = world.interactions.with_wall(w, p.material[i]);
+                c += model.normal_damping(p.mass[i], contact.stiffness);
             }
         }
+        c
     }
 }
 

@@ -86,6 +86,21 @@ impl Servo {
         Self { dashpots, ..self }
     }
 
+    /// The largest dashpot share g = c / (k dt) of the loop gain that this servo stands
+    /// when its scale counts the springs only (module documentation): (2 - a) / (2 a), with
+    /// a the relaxation factor (PFC) or the proportional gain (PID); `None` when the scale
+    /// counts the dashpots, which stands any.
+    pub fn stable_dashpot_share(&self) -> Option<f64> {
+        if self.dashpots {
+            return None;
+        }
+        let a = match self.law {
+            ServoLaw::Pfc { alpha } => alpha,
+            ServoLaw::Pid { kp, .. } => kp,
+        };
+        Some((2.0 - a) / (2.0 * a))
+    }
+
     /// Force error e = F - s * target (N).
     pub fn error(&self, force: f64) -> f64 {
         force - self.sign * self.target_n
@@ -169,11 +184,22 @@ mod tests {
                 "{law:?}: error {ignored} with the dashpot ignored"
             );
             // PFC's scale is stable up to c / (k dt) = (2 - alpha) / (2 alpha), 0.75 at
-            // alpha 0.8 (and 1.5 for the PID at Kp 0.5): just below it still settles
-            if let ServoLaw::Pfc { .. } = law {
-                assert!(worst(last_errors(law, 0.7, false, 2000)) < 1e-9);
-                assert!(worst(last_errors(law, 0.8, false, 2000)) > 0.1);
-            }
+            // alpha 0.8 (and 1.5 for the PID at Kp 0.5): just below it still settles, just
+            // above it chatters; the servo states its own bound
+            let springs_only = Servo::new(1.0, 1.0, law, 1.0, 1.0);
+            let bound = springs_only.stable_dashpot_share().expect("springs only");
+            let expected = if let ServoLaw::Pfc { .. } = law {
+                0.75
+            } else {
+                1.5
+            };
+            assert!((bound - expected).abs() < 1e-12, "{law:?}: {bound}");
+            assert!(worst(last_errors(law, 0.93 * bound, false, 4000)) < 1e-9);
+            assert!(worst(last_errors(law, 1.07 * bound, false, 2000)) > 0.1);
+            assert_eq!(
+                springs_only.with_dashpots(true).stable_dashpot_share(),
+                None
+            );
             // without dashpots the two scales are the same
             assert_eq!(
                 last_errors(law, 0.0, true, 500),

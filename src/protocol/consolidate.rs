@@ -2,6 +2,7 @@
 //! with a target void ratio, the preparation is repeated with another preparation friction
 //! until the consolidated void ratio is within tolerance, or the closest is kept and
 //! reported. [`ConsolidatedSpecimen`] is what every shear run starts from.
+use super::increment_budget::{Budget, Judged};
 use super::prepare::{self, ExpansionStats, Stages};
 use super::progress::Progress;
 use crate::device::{Device, Drive, Servo, ServoLaw};
@@ -92,6 +93,7 @@ fn servo(
     let top = device.top_cap;
     let mut rows = Vec::new();
     let mut notes = Vec::new();
+    let mut chattered = false;
     // the increments with the preparation friction, then the working friction and mu_r at the
     // final stress: the shear stage starts from equilibrium with its own parameters
     for k in 1..=c.increments + 1 {
@@ -113,8 +115,37 @@ fn servo(
         notes.extend(hold_increment(
             st, world, device, engine, progress, inc, &mut rows,
         )?);
+        if !chattered {
+            if let Some(note) = chatter_note(world, device, engine, k) {
+                notes.push(note);
+                chattered = true;
+            }
+        }
     }
     Ok((rows, notes))
+}
+
+/// A note when the cap's contacts, at the end of increment `k`, give the dashpot share of
+/// the servo's loop gain, c / (k dt), beyond what a servo on PFC's scale stands: it then
+/// overshoots every step and chatters at its speed limit (the full-size steel A-1 with
+/// restitution 0.9 held its first increment 5 % above the target for 200,000 steps so).
+fn chatter_note(world: &World, device: &Device, engine: &Engine, k: usize) -> Option<String> {
+    let b = &device.bodies.bodies[device.top_cap];
+    let Drive::Servo(servo) = b.drive[2] else {
+        return None;
+    };
+    let bound = servo.stable_dashpot_share()?;
+    let c = device
+        .bodies
+        .dashpot_sum(device.top_cap, world, &engine.neighbours);
+    let share = c / (b.stiffness * world.dt);
+    (b.stiffness > 0.0 && share > bound).then(|| {
+        format!(
+            "consolidation increment {k}: the cap contacts' dashpots give the servo's loop gain a share \
+             c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
+             chatters at its speed limit; set consolidation.servo_dashpots = true"
+        )
+    })
 }
 
 /// One load increment of the consolidation servo.
@@ -212,104 +243,6 @@ fn hold_increment(
                     kpa(mean),
                 ),
             }
-        }
-    }
-}
-
-/// How the end of an increment's step budget is judged.
-enum Judged {
-    /// The budget is given again.
-    Extended,
-    /// Close enough to go on: at one step's `force`, or at the mean force over its last
-    /// `mean_of` steps.
-    CloseEnough { force: f64, mean_of: Option<u64> },
-    /// Too far from the target: the mean force over the last `mean_of` steps.
-    Short { mean: f64, mean_of: u64 },
-}
-
-/// An increment's step budget: `max` steps, given again from the step at which the cap
-/// first began to carry a tenth of the target (the cap may have spent most of it following
-/// a packing still settling). An increment that would fail at the end of that is judged
-/// again by the mean force over the budget's last tenth (one step's force dips far below
-/// the mean while a frictionless bed rearranges under the cap) and, still short, gets the
-/// budget once more from the last time the cap began to carry a tenth of the target (the
-/// cap may have travelled most of its budget down to a loose bed at its speed limit, and a
-/// grain it hit on the way made the first). An increment that went on before goes on the
-/// same way: the lab suite's packings were drawn with it.
-struct Budget {
-    max: u64,
-    limit: u64,
-    tail: u64,
-    tail_sum: f64,
-    tail_n: u64,
-    first: Option<u64>,
-    last: Option<u64>,
-    carrying: bool,
-    late: bool,
-}
-
-impl Budget {
-    fn new(max: u64) -> Self {
-        Self {
-            max,
-            limit: max,
-            tail: (max / 10).max(1),
-            tail_sum: 0.0,
-            tail_n: 0,
-            first: None,
-            last: None,
-            carrying: false,
-            late: false,
-        }
-    }
-
-    /// The cap's force at step `n`.
-    fn step(&mut self, n: u64, force: f64) {
-        if n + self.tail > self.limit {
-            self.tail_sum += force;
-            self.tail_n += 1;
-        }
-    }
-
-    /// The end of a hold window at step `n`: whether the cap carried a tenth of the target.
-    fn window(&mut self, n: u64, carrying: bool) {
-        if carrying && !self.carrying {
-            self.first = self.first.or(Some(n));
-            self.last = Some(n);
-        }
-        self.carrying = carrying;
-    }
-
-    /// At the end of the budget (`n` steps, the cap's `force` now): go on, stop, or fail.
-    fn judge(&mut self, n: u64, force: f64, target: f64, within: f64) -> Judged {
-        let far = |f: f64| ((f - target) / target).abs() >= within;
-        if !far(force) {
-            return Judged::CloseEnough {
-                force,
-                mean_of: None,
-            };
-        }
-        let budget = |r: &u64| r + self.max > n;
-        if let Some(r) = self.first.filter(budget) {
-            self.limit = r + self.max;
-            return Judged::Extended;
-        }
-        let mean = self.tail_sum / self.tail_n.max(1) as f64;
-        if !far(mean) {
-            return Judged::CloseEnough {
-                force: mean,
-                mean_of: Some(self.tail_n),
-            };
-        }
-        if let Some(r) = self.last.filter(budget).filter(|_| !self.late) {
-            self.late = true;
-            self.limit = r + self.max;
-            (self.tail_sum, self.tail_n) = (0.0, 0);
-            return Judged::Extended;
-        }
-        Judged::Short {
-            mean,
-            mean_of: self.tail_n,
         }
     }
 }

@@ -2,7 +2,8 @@
 //!
 //! - [`free`]: the free-form kind, one stage from t = 0 to the end time;
 //! - [`prepare`]: stage 1 of the simple shear test, placement, radius expansion, settling;
-//! - [`consolidate`]: stage 2, the servo consolidation and the void-ratio targeting;
+//! - [`consolidate`]: stage 2, the servo consolidation and the void-ratio targeting (each
+//!   increment's step budget in `increment_budget`);
 //! - [`shear`]: stage 3, the shear at constant volume, with its output rows;
 //! - [`shear_test`]: a whole test as a user runs it, with `summary.json`;
 //! - [`checkpoint`]: consolidated and shear-stage checkpoints;
@@ -12,6 +13,7 @@ pub mod checkpoint;
 pub mod consolidate;
 mod cyclic;
 pub mod free;
+mod increment_budget;
 pub mod prepare;
 pub mod progress;
 pub mod shear;

@@ -222,7 +222,7 @@ fn hold_increment(
         if done {
             return Ok(None);
         }
-        if n >= budget.limit {
+        if n >= budget.limit() {
             let kpa = |f: f64| f / area / 1e3;
             match budget.judge(n, fz, target, 10.0 * c.tolerance) {
                 Judged::Extended => continue,

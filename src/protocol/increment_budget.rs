@@ -22,8 +22,8 @@ pub(super) enum Judged {
 /// grain it hit on the way made the first). An increment that went on before goes on the
 /// same way: the lab suite's packings were drawn with it.
 pub(super) struct Budget {
-    pub(super) max: u64,
-    pub(super) limit: u64,
+    max: u64,
+    limit: u64,
     tail: u64,
     tail_sum: f64,
     tail_n: u64,
@@ -46,6 +46,11 @@ impl Budget {
             carrying: false,
             late: false,
         }
+    }
+
+    /// The step at which the budget now ends.
+    pub(super) fn limit(&self) -> u64 {
+        self.limit
     }
 
     /// The cap's force at step `n`.

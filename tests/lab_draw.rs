@@ -210,6 +210,7 @@ fn one_draw(
     let measured = sheardem::lab::measured::read(&csv).unwrap();
     let s = study.with_measured(measured, &work.join("study")).unwrap();
     let d = diagnose::diagnose(&s).unwrap();
+    check_ensemble(&d);
     // the lab box fails its own quasi-static checks, and a diagnosis on it says so
     assert!(
         !d.host_fails.is_empty() && d.verdict.contains("quasi-static checks"),

@@ -149,6 +149,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
             .with_measured(data[i].clone(), &t.path().join(h.effect))
             .unwrap();
         let d = diagnose::diagnose(&s).unwrap();
+        check_ensemble(&d);
         let rank = 1 + d.ranking.iter().position(|r| r.effect == h.effect).unwrap();
         let me = &d.ranking[rank - 1];
         let estimate = me.estimate.get(h.param).copied();
@@ -204,6 +205,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         .with_measured(data.last().unwrap().clone(), &t.path().join("nothing"))
         .unwrap();
     let d = diagnose::diagnose(&s).unwrap();
+    check_ensemble(&d);
     table.push(format!(
         "nothing hidden: error {:.4}, scatter {:.4}, largest share {:.2} ({}); {}",
         d.baseline_error, d.scatter, d.ranking[0].explained, d.ranking[0].effect, d.verdict

@@ -14,6 +14,7 @@ pub use super::parabola::parabola_through;
 use super::probe::{ClusterLog, Scored, Study, StudyRun, PACKING_STRIDE};
 use super::ranking::{rank, ProbeRun};
 pub use super::ranking::{FailedRun, Ranked};
+use super::spread;
 use crate::effects::EffectInfo;
 use crate::error::{Context, Result};
 use serde::Serialize;
@@ -327,8 +328,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     );
     // the best candidates on the ensemble of packings
     let seeds: Vec<u64> = members.iter().map(|m| m.0).collect();
-    let baseline: Vec<f64> = packings.iter().map(|p| p.error).collect();
-    let ensemble = judge(study, &mut ranking, &seeds, &baseline, scatter, &mut failed);
+    let ensemble = judge(study, &mut ranking, &seeds, &packings, scatter, &mut failed);
     let (unexplained, mut verdict) = verdict(&ranking, &base, scatter, &ensemble);
     let baseline_run = StudyRun::AsIs {
         tag: "baseline".into(),
@@ -468,8 +468,7 @@ fn own_values<'a>(
 
 /// Where the baseline fails when nothing explains it well, and the verdict in words: the
 /// pair the ensemble cannot tell apart named together, and data that no candidate comes near
-/// on the ensemble (its mean error at least twice the scatter between packings) said to lie
-/// outside every candidate's spread.
+/// on the ensemble (see [`outside`]) said to lie outside every candidate's spread.
 fn verdict(
     ranking: &[Ranked],
     base: &Scored,
@@ -513,9 +512,9 @@ fn verdict(
                     rivals.join(" or ")
                 )
             };
-            if let Some(m) = outside(r, scatter) {
+            if let Some(why) = outside(r, scatter) {
                 v.push_str(&format!(
-                    "; even so the data lie outside every candidate's spread (its mean error on the packings {m:.3}, the scatter between packings {scatter:.3})"
+                    "; even so the data lie outside every candidate's spread ({why})"
                 ));
             }
             v
@@ -525,9 +524,7 @@ fn verdict(
             r.effect,
             100.0 * r.explained,
             match outside(r, scatter) {
-                Some(m) => format!(
-                    ": the data lie outside every candidate's spread (the best's mean error on the packings {m:.3}, the scatter between packings {scatter:.3})"
-                ),
+                Some(why) => format!(": the data lie outside every candidate's spread (the best: {why})"),
                 None => String::new(),
             },
             if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") }
@@ -537,10 +534,21 @@ fn verdict(
     (unexplained, verdict)
 }
 
-/// The best candidate's mean error on the ensemble when it is at least twice the scatter
-/// between packings: the data lie outside its spread.
-fn outside(r: &Ranked, scatter: f64) -> Option<f64> {
+/// Why the data lie outside the best candidate's spread, when they do: the measurements
+/// more than [`spread::OUTSIDE`] spreads of its ensemble from its mean response
+/// (`spread::misfit`), or, where the ensemble gave no spread, its mean error on the packings
+/// at least twice the scatter between packings.
+fn outside(r: &Ranked, scatter: f64) -> Option<String> {
     let e = &r.ensemble_errors;
     let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
-    (!e.is_empty() && m >= 2.0 * scatter).then_some(m)
+    match r.spread_misfit {
+        Some(z) => (z > spread::OUTSIDE).then(|| {
+            format!(
+                "{z:.1} of its ensemble's spreads from its mean response, its mean error on the packings {m:.3}"
+            )
+        }),
+        None => (!e.is_empty() && m >= 2.0 * scatter).then(|| {
+            format!("its mean error on the packings {m:.3}, the scatter between packings {scatter:.3}")
+        }),
+    }
 }

@@ -6,13 +6,26 @@
 //! that measured the scatter (the same packings for every candidate, so that two candidates
 //! differ by the effect only), and are ranked by their mean error over the ensemble. Two
 //! candidates whose errors, packing by packing, differ by less than the packings' spread
-//! allows (a paired t-test at 90 %) cannot be told apart, and the diagnosis says so.
-use super::probe::Study;
+//! allows (a paired t-test at 90 %) cannot be told apart on those packings; the ensemble then
+//! grows, two packings a round (every judged candidate and the scenario as it is on each) up
+//! to [`MAX_PACKINGS`], so that its size follows the scatter: three packings where the best
+//! leads clearly, more where the packings' spread hides the difference. A pair still
+//! undecided at the largest ensemble is named in the diagnosis.
+use super::compare::Comparison;
+use super::probe::{Scored, Study, StudyRun};
 use super::ranking::{FailedRun, Ranked};
+use super::spread;
 use std::collections::BTreeMap;
 
 /// How many of the best candidates the ensemble judges.
 pub const JUDGED: usize = 3;
+
+/// The most packings the ensemble grows to, the model's among them, while it cannot tell
+/// the best candidate from another.
+pub const MAX_PACKINGS: usize = 7;
+
+/// Packings added a round while a pair is undecided.
+const ADDED: usize = 2;
 
 /// The ensemble's verdict on the best candidates.
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -21,98 +34,116 @@ pub struct Judged {
     pub baseline_errors: Vec<f64>,
     /// The ensemble's packing seeds (the model's first).
     pub packings: Vec<u64>,
+    /// How far the measurements lie from the scenario as it is, in units of its ensemble's
+    /// spread and the noise (`spread::misfit`).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline_spread_misfit: Option<f64>,
+    /// The pairs the first packings could not tell apart, for which the ensemble grew (empty
+    /// when the first packings decided).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub grew_for: Vec<[String; 2]>,
     /// Pairs of candidates the ensemble cannot tell apart, the better first.
     pub undecided: Vec<[String; 2]>,
 }
 
+/// Each judged candidate's errors (by its index in the ranking), packing by packing in the
+/// order of [`Judged::packings`].
+type Errors = BTreeMap<usize, Vec<f64>>;
+
+/// The same runs' comparisons with the measurements, in the same order.
+type Comparisons = BTreeMap<usize, Vec<Comparison>>;
+
+/// What the ensemble's runs gave so far: the judged candidates' errors and comparisons, and
+/// the scenario as it is compared on each packing.
+struct Members {
+    errors: Errors,
+    comps: Comparisons,
+    base: Vec<Comparison>,
+}
+
+fn mean(e: &[f64]) -> f64 {
+    e.iter().sum::<f64>() / e.len().max(1) as f64
+}
+
 /// Run the best [`JUDGED`] candidates of `ranking` that explain anything at their estimate
 /// on every packing of the ensemble (`seeds`, beside the model's; `baseline` is the scenario
-/// as it is on the model's packing and then on each of them), and rank them first by their
-/// mean error, their share recomputed on the ensemble's means. A candidate whose run fails on
-/// a packing keeps its place from the model's packing and the failure is reported.
+/// as it is on the model's packing and then on each of them), grow the ensemble while the
+/// best cannot be told from another (every judged candidate on each packing added), and
+/// rank them first by their mean error, their share recomputed on the ensemble's means. A
+/// candidate whose run fails on a first packing keeps its place from the model's packing; a
+/// packing added later on which a run fails is left out; each failure is reported.
 pub fn judge(
     study: &Study,
     ranking: &mut Vec<Ranked>,
     seeds: &[u64],
-    baseline: &[f64],
+    baseline: &[Scored],
     scatter: f64,
     failed: &mut Vec<FailedRun>,
 ) -> Judged {
-    let model = study.model_seed();
-    let mut packings = vec![model];
+    let mut packings = vec![study.model_seed()];
     packings.extend(seeds);
-    let k = packings.len();
     let mut judged = Judged {
-        baseline_errors: baseline.to_vec(),
+        baseline_errors: baseline.iter().map(|b| b.error).collect(),
         packings: packings.clone(),
+        baseline_spread_misfit: None,
+        grew_for: Vec::new(),
         undecided: Vec::new(),
     };
     let chosen: Vec<usize> = (0..ranking.len())
         .filter(|&i| ranking[i].explained > 0.0)
         .take(JUDGED)
         .collect();
-    if k < 2 || chosen.is_empty() {
+    let base: Vec<Comparison> = baseline.iter().map(|b| b.comparison.clone()).collect();
+    if packings.len() < 2 || chosen.is_empty() {
+        judged.baseline_spread_misfit = spread::misfit(&base.iter().collect::<Vec<_>>());
         return judged;
     }
-    let mut runs = Vec::new();
-    for &i in &chosen {
-        let r = &ranking[i];
-        let tag = format!("{}-ensemble", r.effect);
-        for &s in &packings {
-            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
-        }
+    let (errors, comps) = on_packings(study, ranking, &chosen, &packings, failed);
+    let mut m = Members {
+        errors,
+        comps,
+        base,
+    };
+    // fresh packing seeds for the ensemble to grow by: past the first three of the study's
+    // sequence (the model's and the scatter packings, whichever of them ran)
+    let mut fresh = study
+        .ensemble_seeds(3 + 4 * MAX_PACKINGS)
+        .into_iter()
+        .skip(3)
+        .filter(|s| !packings.contains(s));
+    let all: Vec<usize> = m.errors.keys().copied().collect();
+    let mut group = contenders(&m.errors, &all);
+    for &other in group.iter().skip(1) {
+        judged.grew_for.push([
+            ranking[group[0]].effect.clone(),
+            ranking[other].effect.clone(),
+        ]);
     }
-    let mut results = study.run_batch(&runs).into_iter().zip(&runs);
-    let e0 = baseline.iter().sum::<f64>() / k as f64;
-    let mut errors: BTreeMap<usize, Vec<f64>> = BTreeMap::new();
-    for &i in &chosen {
-        let mut e = Vec::new();
-        for _ in 0..k {
-            let (r, run) = results.next().expect("one result a run");
-            match r {
-                Ok(s) => e.push(s.error),
-                Err(err) => failed.push(FailedRun {
-                    run: run.tag(),
-                    error: format!("{err:#}"),
-                    replaced_by: None,
-                }),
-            }
+    // every judged candidate runs on the packings added, so that all are judged on the same
+    // ensemble; it stops growing when the best stands apart from every other
+    while group.len() > 1 && judged.packings.len() < MAX_PACKINGS {
+        if !grow(
+            study,
+            ranking,
+            &all,
+            &mut fresh,
+            &mut judged,
+            &mut m,
+            failed,
+        ) {
+            break;
         }
-        if e.len() == k {
-            errors.insert(i, e);
-        }
+        group = contenders(&m.errors, &all);
     }
-    let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
-    for (&i, e) in &errors {
-        let r = &mut ranking[i];
-        let m = mean(e);
-        r.explained = if e0 > 0.0 {
-            ((e0 - m.max(scatter)) / e0).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        r.why = format!(
-            "on {k} packings, at its estimate: error {e0:.3} -> {m:.3} (each {}). {}",
-            e.iter()
-                .map(|x| format!("{x:.3}"))
-                .collect::<Vec<_>>()
-                .join(", "),
-            r.why
-        );
-        r.ensemble_errors = e.clone();
-    }
+    score(ranking, &m, &mut judged, scatter);
+    let errors = &m.errors;
     // the judged candidates first, by their mean error; the rest as they were
-    let mut order: Vec<usize> = errors.keys().copied().collect();
+    let mut order = all;
     order.sort_by(|a, b| mean(&errors[a]).total_cmp(&mean(&errors[b])));
     // pairs the ensemble cannot tell apart: each against the best
     if let Some(&best) = order.first() {
         for &other in order.iter().skip(1) {
-            let d: Vec<f64> = errors[&other]
-                .iter()
-                .zip(&errors[&best])
-                .map(|(a, b)| a - b)
-                .collect();
-            if !apart(&d) {
+            if !apart(&paired(&errors[&other], &errors[&best])) {
                 judged
                     .undecided
                     .push([ranking[best].effect.clone(), ranking[other].effect.clone()]);
@@ -121,10 +152,169 @@ pub fn judge(
     }
     let first = order.iter().map(|&i| ranking[i].clone());
     let rest = (0..ranking.len())
-        .filter(|i| !errors.contains_key(i))
+        .filter(|i| !m.errors.contains_key(i))
         .map(|i| ranking[i].clone());
     *ranking = first.chain(rest).collect();
     judged
+}
+
+/// Each judged candidate's share, reason, errors and spread misfit on the ensemble, and the
+/// scenario's own spread misfit.
+fn score(ranking: &mut [Ranked], m: &Members, judged: &mut Judged, scatter: f64) {
+    for (&i, e) in &m.errors {
+        let r = &mut ranking[i];
+        let e0 = mean(&judged.baseline_errors[..e.len()]);
+        let mean_e = mean(e);
+        r.explained = if e0 > 0.0 {
+            ((e0 - mean_e.max(scatter)) / e0).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        r.spread_misfit = spread::misfit(&m.comps[&i].iter().collect::<Vec<_>>());
+        r.why = format!(
+            "on {} packings, at its estimate: error {e0:.3} -> {mean_e:.3} (each {}){}. {}",
+            e.len(),
+            e.iter()
+                .map(|x| format!("{x:.3}"))
+                .collect::<Vec<_>>()
+                .join(", "),
+            r.spread_misfit.map_or(String::new(), |z| format!(
+                "; the data lie {z:.1} spreads from its ensemble's mean"
+            )),
+            r.why
+        );
+        r.ensemble_errors = e.clone();
+    }
+    judged.baseline_spread_misfit = spread::misfit(&m.base.iter().collect::<Vec<_>>());
+}
+
+/// The worse candidate's errors less the better's, packing by packing.
+fn paired(worse: &[f64], better: &[f64]) -> Vec<f64> {
+    worse.iter().zip(better).map(|(a, b)| a - b).collect()
+}
+
+/// Among candidates `among`, the best by its mean
+/// error and those the packings cannot tell from it; the best alone when every other is
+/// apart.
+fn contenders(errors: &Errors, among: &[usize]) -> Vec<usize> {
+    let mut order: Vec<usize> = among.to_vec();
+    order.sort_by(|a, b| mean(&errors[a]).total_cmp(&mean(&errors[b])));
+    let Some(&best) = order.first() else {
+        return Vec::new();
+    };
+    let mut group = vec![best];
+    group.extend(
+        order
+            .iter()
+            .skip(1)
+            .filter(|o| !apart(&paired(&errors[o], &errors[&best]))),
+    );
+    group
+}
+
+/// The candidates of the ensemble's first packings at their estimate, packing by packing;
+/// a candidate with a failed run is left out (and the failure reported).
+fn on_packings(
+    study: &Study,
+    ranking: &[Ranked],
+    chosen: &[usize],
+    packings: &[u64],
+    failed: &mut Vec<FailedRun>,
+) -> (Errors, Comparisons) {
+    let mut runs = Vec::new();
+    for &i in chosen {
+        let r = &ranking[i];
+        let tag = format!("{}-ensemble", r.effect);
+        for &s in packings {
+            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
+        }
+    }
+    let mut results = study.run_batch(&runs).into_iter().zip(&runs);
+    let (mut errors, mut comps) = (Errors::new(), Comparisons::new());
+    for &i in chosen {
+        let (mut e, mut c) = (Vec::new(), Vec::new());
+        for _ in packings {
+            let (r, run) = results.next().expect("one result a run");
+            match r {
+                Ok(s) => {
+                    e.push(s.error);
+                    c.push(s.comparison);
+                }
+                Err(err) => failed.push(FailedRun {
+                    run: run.tag(),
+                    error: format!("{err:#}"),
+                    replaced_by: None,
+                }),
+            }
+        }
+        if e.len() == packings.len() {
+            errors.insert(i, e);
+            comps.insert(i, c);
+        }
+    }
+    (errors, comps)
+}
+
+/// One round of growth: the scenario as it is and each candidate of `group` (every judged
+/// one) on up to
+/// [`ADDED`] fresh packings; a packing on which every run succeeded joins the ensemble
+/// (its errors appended), one with a failed run is left out and the failure reported.
+/// Whether any packing joined.
+fn grow(
+    study: &Study,
+    ranking: &[Ranked],
+    group: &[usize],
+    fresh: &mut impl Iterator<Item = u64>,
+    judged: &mut Judged,
+    m: &mut Members,
+    failed: &mut Vec<FailedRun>,
+) -> bool {
+    let room = MAX_PACKINGS - judged.packings.len();
+    let seeds: Vec<u64> = fresh.take(ADDED.min(room)).collect();
+    let mut runs = Vec::new();
+    for &s in &seeds {
+        runs.push(StudyRun::Packing { seed: s });
+        for &i in group {
+            let r = &ranking[i];
+            let tag = format!("{}-ensemble", r.effect);
+            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
+        }
+    }
+    let mut results = study.run_batch(&runs).into_iter().zip(&runs);
+    let mut joined = false;
+    for &s in &seeds {
+        let mut row = Vec::new();
+        for _ in 0..=group.len() {
+            let (r, run) = results.next().expect("one result a run");
+            match r {
+                Ok(scored) => row.push(scored),
+                Err(err) => failed.push(FailedRun {
+                    run: run.tag(),
+                    error: format!("{err:#}"),
+                    replaced_by: None,
+                }),
+            }
+        }
+        if row.len() == group.len() + 1 {
+            let mut row = row.into_iter();
+            let b = row.next().expect("the scenario as it is");
+            judged.packings.push(s);
+            judged.baseline_errors.push(b.error);
+            m.base.push(b.comparison);
+            for (&i, r) in group.iter().zip(row) {
+                m.errors
+                    .get_mut(&i)
+                    .expect("a judged candidate")
+                    .push(r.error);
+                m.comps
+                    .get_mut(&i)
+                    .expect("a judged candidate")
+                    .push(r.comparison);
+            }
+            joined = true;
+        }
+    }
+    joined
 }
 
 /// Whether paired differences `d` (the worse candidate's errors less the better's, packing
@@ -142,7 +332,7 @@ pub fn apart(d: &[f64]) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::apart;
+    use super::{apart, contenders, Errors};
 
     #[test]
     fn paired_differences_are_apart_only_beyond_their_spread() {
@@ -156,5 +346,24 @@ mod tests {
         assert!(apart(&[0.05, 0.1, 0.15]));
         // the same spread around a lead of 0.04: t = 1.39, not apart
         assert!(!apart(&[-0.01, 0.04, 0.09]));
+    }
+
+    #[test]
+    fn the_ensemble_grows_only_for_those_it_cannot_tell_from_the_best() {
+        let errors: Errors = [
+            (0, vec![0.20, 0.22, 0.21]),
+            // behind the best by 0.1 on every packing: apart
+            (1, vec![0.30, 0.32, 0.31]),
+            // ahead on one packing, behind on two: not apart
+            (2, vec![0.15, 0.30, 0.25]),
+        ]
+        .into_iter()
+        .collect();
+        assert_eq!(contenders(&errors, &[0, 1, 2]), vec![0, 2]);
+        // the best is the lowest mean, whatever the order asked in
+        assert_eq!(contenders(&errors, &[2, 1, 0]), vec![0, 2]);
+        // every other apart: the best alone, and the ensemble stops growing
+        assert_eq!(contenders(&errors, &[0, 1]), vec![0]);
+        assert!(contenders(&errors, &[]).is_empty());
     }
 }

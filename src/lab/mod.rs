@@ -7,7 +7,7 @@
 //! - [`probe`]: runs with one more effect, scored against measurements, on the model's
 //!   packing or another (`specimens` keeps each packing's consolidated specimen);
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
-//!   packings ([`ensemble`]);
+//!   packings ([`ensemble`]; [`spread`]: the data against the ensemble's spread);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
 //!   (`student`: the t quantiles behind it and the ensemble's paired test);
@@ -29,6 +29,7 @@ mod ranking;
 mod search;
 pub mod slurm;
 mod specimens;
+pub mod spread;
 mod student;
 pub mod sweep;
 pub mod synth;

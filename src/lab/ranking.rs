@@ -24,6 +24,10 @@ pub struct Ranked {
     /// (the model's first); empty for the others.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub ensemble_errors: Vec<f64>,
+    /// For the best candidates, how far the measurements lie from the ensemble's mean
+    /// response in units of its spread and the noise (`spread::misfit`: about 1 inside it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub spread_misfit: Option<f64>,
 }
 
 /// A run of the diagnosis that failed.
@@ -58,6 +62,7 @@ pub(crate) fn rank(
                 why: format!("not applicable here: {why}"),
                 error: e0,
                 ensemble_errors: Vec::new(),
+                spread_misfit: None,
             });
             continue;
         }
@@ -121,6 +126,7 @@ pub(crate) fn rank(
             why,
             error: best.1.error,
             ensemble_errors: Vec::new(),
+            spread_misfit: None,
         });
     }
     // equal shares (both at the scatter) go to the lower error

@@ -153,3 +153,33 @@ pub fn load_shear(path: &Path, set: &[String]) -> sheardem::scenario::shear::She
         _ => panic!("{} is not a simple-shear scenario", path.display()),
     }
 }
+
+/// What a diagnosis' ensemble must hold whatever the data: one baseline error a packing, the
+/// judged candidates' errors on every packing, growth past the first packings only for a
+/// pair they could not tell apart, and a pair left undecided only where the ensemble reached
+/// its largest size (or a run failed on the way).
+pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
+    use sheardem::lab::ensemble::MAX_PACKINGS;
+    let e = &d.ensemble;
+    let k = e.packings.len();
+    assert_eq!(e.baseline_errors.len(), k, "{e:?}");
+    for r in d.ranking.iter().filter(|r| !r.ensemble_errors.is_empty()) {
+        assert_eq!(r.ensemble_errors.len(), k, "{}: {e:?}", r.effect);
+    }
+    assert!(k <= MAX_PACKINGS, "{e:?}");
+    if k > 3 {
+        assert!(!e.grew_for.is_empty(), "grew for nothing: {e:?}");
+    }
+    if !e.grew_for.is_empty() && d.failed_runs.is_empty() {
+        assert!(
+            k > 3,
+            "a pair undecided on the first packings, no growth: {e:?}"
+        );
+    }
+    if !e.undecided.is_empty() && d.failed_runs.is_empty() {
+        assert_eq!(
+            k, MAX_PACKINGS,
+            "undecided before the largest ensemble: {e:?}"
+        );
+    }
+}

@@ -502,6 +502,48 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
 /// three times the springs, to its loop gain) and runs every increment to its step budget
 /// short of the target, and says so, naming the key; one whose scale counts the dashpots
 /// consolidates to sigma'_v0.
+/// The cyclic stress servo on the bottom cap has the consolidation servo's bound: at a gain
+/// of 0.8 on PFC's scale (the default is 0.05), with the lab box's dashpots, its loop gain's
+/// dashpot share is past (2 - 0.8) / 1.6 = 0.75 and the cap's speed swings between its limit
+/// and a fraction of it every few steps (with damping ratio 0.1: share 3.5, the cap force's
+/// swing growing from +-7 to +-22 N in 70 steps); the run says so and names the key,
+/// and a servo that counts the dashpots is not warned about.
+#[test]
+fn a_cyclic_servo_past_its_dashpot_bound_is_named() {
+    let run = |servo: &'static str| {
+        move || {
+            let r = quick(
+                "shear_box/lab-box",
+                &[
+                    "--set",
+                    "shear.mode=cyclic",
+                    "--set",
+                    "shear.csr=0.1",
+                    "--set",
+                    "shear.max_cycles=1",
+                    "--set",
+                    "shear.servo_gain=0.8",
+                    "--set",
+                    servo,
+                ],
+            );
+            r.summary["warnings"].to_string()
+        }
+    };
+    let (counted, springs) = std::thread::scope(|s| {
+        let a = s.spawn(run("shear.servo_dashpots=true"));
+        let b = s.spawn(run("shear.servo_dashpots=false"));
+        (a.join().unwrap(), b.join().unwrap())
+    });
+    let cure = "set shear.servo_dashpots = true";
+    assert!(
+        springs.contains("cyclic shear: the bottom cap"),
+        "{springs}"
+    );
+    assert!(springs.contains(cure), "{springs}");
+    assert!(!counted.contains(cure), "{counted}");
+}
+
 #[test]
 fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
     let run = |servo: &'static str| {

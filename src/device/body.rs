@@ -150,6 +150,29 @@ impl Bodies {
         }
     }
 
+    /// For a spring-only servo on `axis` of body `b`: the share c / (k dt) the contacts'
+    /// dashpots give its loop gain, and the bound it stands
+    /// ([`Servo::stable_dashpot_share`]), when the share is beyond it (the servo then
+    /// overshoots every step and chatters at its speed limit); `None` otherwise.
+    pub fn dashpot_share_beyond(
+        &self,
+        b: BodyId,
+        axis: usize,
+        world: &World,
+        nb: &Neighbours,
+    ) -> Option<(f64, f64)> {
+        let body = &self.bodies[b];
+        let Drive::Servo(servo) = body.drive[axis] else {
+            return None;
+        };
+        let bound = servo.stable_dashpot_share()?;
+        if body.stiffness <= 0.0 {
+            return None;
+        }
+        let share = self.dashpot_sum(b, world, nb) / (body.stiffness * world.dt);
+        (share > bound).then_some((share, bound))
+    }
+
     /// The summed normal dashpot coefficient (N s/m) of the touching contacts of body `b`'s
     /// walls, in slot order.
     pub fn dashpot_sum(&self, b: BodyId, world: &World, nb: &Neighbours) -> f64 {

@@ -130,22 +130,15 @@ fn servo(
 /// overshoots every step and chatters at its speed limit (the full-size steel A-1 with
 /// restitution 0.9 held its first increment 5 % above the target for 200,000 steps so).
 fn chatter_note(world: &World, device: &Device, engine: &Engine, k: usize) -> Option<String> {
-    let b = &device.bodies.bodies[device.top_cap];
-    let Drive::Servo(servo) = b.drive[2] else {
-        return None;
-    };
-    let bound = servo.stable_dashpot_share()?;
-    let c = device
-        .bodies
-        .dashpot_sum(device.top_cap, world, &engine.neighbours);
-    let share = c / (b.stiffness * world.dt);
-    (b.stiffness > 0.0 && share > bound).then(|| {
-        format!(
-            "consolidation increment {k}: the cap contacts' dashpots give the servo's loop gain a share \
-             c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
-             chatters at its speed limit; set consolidation.servo_dashpots = true"
-        )
-    })
+    let (share, bound) =
+        device
+            .bodies
+            .dashpot_share_beyond(device.top_cap, 2, world, &engine.neighbours)?;
+    Some(format!(
+        "consolidation increment {k}: the cap contacts' dashpots give the servo's loop gain a share \
+         c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
+         chatters at its speed limit; set consolidation.servo_dashpots = true"
+    ))
 }
 
 /// One load increment of the consolidation servo.

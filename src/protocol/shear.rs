@@ -401,7 +401,22 @@ pub(super) fn shear_stage(
         m.finish()?;
     }
     let gamma_final_pct = channels(world, device, engine, &reference, &effects_list).gamma_pct;
-    Ok(outcome(&ls, &setup, stopped, gamma_final_pct, names))
+    let mut out = outcome(&ls, &setup, stopped, gamma_final_pct, names);
+    if setup.cyclic {
+        let nb = &engine.neighbours;
+        if let Some((share, bound)) =
+            device
+                .bodies
+                .dashpot_share_beyond(device.bottom_cap, 0, world, nb)
+        {
+            out.warnings.push(format!(
+                "cyclic shear: the bottom cap contacts' dashpots give its stress servo's loop gain a share \
+                 c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
+                 chatters at its speed limit; set shear.servo_dashpots = true"
+            ));
+        }
+    }
+    Ok(out)
 }
 
 /// What the shear stage reports: its numbers and the quasi-static criteria it missed.

@@ -2,6 +2,7 @@
 //! sigma'_v0, reversed at each peak, the cycles and their progress, liquefaction.
 use super::shear_state::{ShearLoop, ShearSetup};
 use crate::device::{Device, Drive, Servo, ServoLaw};
+use crate::engine::{Engine, World};
 use crate::measure::boundary::Channels;
 use crate::scenario::shear::ShearSpec;
 
@@ -68,6 +69,21 @@ pub(super) fn follow_cycle(
     if g.abs() >= sh.liquefaction_strain_pct && ls.liquefied.is_none() {
         ls.liquefied = Some(ls.cycle + 1);
     }
+}
+
+/// A note when the bottom cap's contacts, at the end of cyclic shear, give the dashpot share
+/// of its stress servo's loop gain beyond what a servo on PFC's scale stands at its gain (the
+/// cap then chatters at its speed limit, as the consolidation's does).
+pub(super) fn cyclic_chatter(world: &World, device: &Device, engine: &Engine) -> Option<String> {
+    let nb = &engine.neighbours;
+    let (share, bound) = device
+        .bodies
+        .dashpot_share_beyond(device.bottom_cap, 0, world, nb)?;
+    Some(format!(
+        "cyclic shear: the bottom cap contacts' dashpots give its stress servo's loop gain a share \
+         c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
+         chatters at its speed limit; set shear.servo_dashpots = true"
+    ))
 }
 
 #[cfg(test)]

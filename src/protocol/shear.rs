@@ -5,7 +5,7 @@
 //! as the stage goes, with checkpoints at a wall-clock interval.
 use super::consolidate::Consolidated;
 use super::consolidate::ConsolidatedSpecimen;
-use super::cyclic::{follow_cycle, set_cyclic_target};
+use super::cyclic::{cyclic_chatter, follow_cycle, set_cyclic_target};
 use super::prepare::Stages;
 use super::progress::Progress;
 use super::shear_files::{ShearFiles, SHEAR_COLUMNS};
@@ -403,18 +403,7 @@ pub(super) fn shear_stage(
     let gamma_final_pct = channels(world, device, engine, &reference, &effects_list).gamma_pct;
     let mut out = outcome(&ls, &setup, stopped, gamma_final_pct, names);
     if setup.cyclic {
-        let nb = &engine.neighbours;
-        if let Some((share, bound)) =
-            device
-                .bodies
-                .dashpot_share_beyond(device.bottom_cap, 0, world, nb)
-        {
-            out.warnings.push(format!(
-                "cyclic shear: the bottom cap contacts' dashpots give its stress servo's loop gain a share \
-                 c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
-                 chatters at its speed limit; set shear.servo_dashpots = true"
-            ));
-        }
+        out.warnings.extend(cyclic_chatter(world, device, engine));
     }
     Ok(out)
 }

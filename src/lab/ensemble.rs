@@ -50,15 +50,22 @@ pub struct Judged {
 /// order of [`Judged::packings`].
 type Errors = BTreeMap<usize, Vec<f64>>;
 
-/// The same runs' comparisons with the measurements, in the same order.
-type Comparisons = BTreeMap<usize, Vec<Comparison>>;
-
-/// What the ensemble's runs gave so far: the judged candidates' errors and comparisons, and
-/// the scenario as it is compared on each packing.
+/// What the ensemble's runs gave so far, compared with the measurements packing by packing
+/// in the order of [`Judged::packings`]: each judged candidate's (by its index in the
+/// ranking) and the scenario as it is.
 struct Members {
-    errors: Errors,
-    comps: Comparisons,
+    candidates: BTreeMap<usize, Vec<Comparison>>,
     base: Vec<Comparison>,
+}
+
+impl Members {
+    /// The judged candidates' errors, read from their comparisons.
+    fn errors(&self) -> Errors {
+        self.candidates
+            .iter()
+            .map(|(&i, c)| (i, c.iter().map(|x| x.error).collect()))
+            .collect()
+    }
 }
 
 fn mean(e: &[f64]) -> f64 {
@@ -83,27 +90,20 @@ pub fn judge(
     let mut packings = vec![study.model_seed()];
     packings.extend(seeds);
     let mut judged = Judged {
-        baseline_errors: baseline.iter().map(|b| b.error).collect(),
         packings: packings.clone(),
-        baseline_spread_misfit: None,
-        grew_for: Vec::new(),
-        undecided: Vec::new(),
+        ..Judged::default()
     };
     let chosen: Vec<usize> = (0..ranking.len())
         .filter(|&i| ranking[i].explained > 0.0)
         .take(JUDGED)
         .collect();
-    let base: Vec<Comparison> = baseline.iter().map(|b| b.comparison.clone()).collect();
-    if packings.len() < 2 || chosen.is_empty() {
-        judged.baseline_spread_misfit = spread::misfit(&base.iter().collect::<Vec<_>>());
-        return judged;
-    }
-    let (errors, comps) = on_packings(study, ranking, &chosen, &packings, failed);
     let mut m = Members {
-        errors,
-        comps,
-        base,
+        candidates: BTreeMap::new(),
+        base: baseline.iter().map(|b| b.comparison.clone()).collect(),
     };
+    if packings.len() >= 2 && !chosen.is_empty() {
+        m.candidates = on_packings(study, ranking, &chosen, &packings, failed);
+    }
     // fresh packing seeds for the ensemble to grow by: past the first three of the study's
     // sequence (the model's and the scatter packings, whichever of them ran)
     let mut fresh = study
@@ -111,8 +111,8 @@ pub fn judge(
         .into_iter()
         .skip(3)
         .filter(|s| !packings.contains(s));
-    let all: Vec<usize> = m.errors.keys().copied().collect();
-    let mut group = contenders(&m.errors, &all);
+    let all: Vec<usize> = m.candidates.keys().copied().collect();
+    let mut group = contenders(&m.errors(), &all);
     for &other in group.iter().skip(1) {
         judged.grew_for.push([
             ranking[group[0]].effect.clone(),
@@ -122,21 +122,15 @@ pub fn judge(
     // every judged candidate runs on the packings added, so that all are judged on the same
     // ensemble; it stops growing when the best stands apart from every other
     while group.len() > 1 && judged.packings.len() < MAX_PACKINGS {
-        if !grow(
-            study,
-            ranking,
-            &all,
-            &mut fresh,
-            &mut judged,
-            &mut m,
-            failed,
-        ) {
+        if !grow(study, ranking, &mut fresh, &mut judged, &mut m, failed) {
             break;
         }
-        group = contenders(&m.errors, &all);
+        group = contenders(&m.errors(), &all);
     }
-    score(ranking, &m, &mut judged, scatter);
-    let errors = &m.errors;
+    let errors = m.errors();
+    judged.baseline_errors = m.base.iter().map(|c| c.error).collect();
+    judged.baseline_spread_misfit = spread::misfit(&m.base.iter().collect::<Vec<_>>());
+    score(ranking, &m, &errors, &judged.baseline_errors, scatter);
     // the judged candidates first, by their mean error; the rest as they were
     let mut order = all;
     order.sort_by(|a, b| mean(&errors[a]).total_cmp(&mean(&errors[b])));
@@ -152,25 +146,25 @@ pub fn judge(
     }
     let first = order.iter().map(|&i| ranking[i].clone());
     let rest = (0..ranking.len())
-        .filter(|i| !m.errors.contains_key(i))
+        .filter(|i| !errors.contains_key(i))
         .map(|i| ranking[i].clone());
     *ranking = first.chain(rest).collect();
     judged
 }
 
-/// Each judged candidate's share, reason, errors and spread misfit on the ensemble, and the
-/// scenario's own spread misfit.
-fn score(ranking: &mut [Ranked], m: &Members, judged: &mut Judged, scatter: f64) {
-    for (&i, e) in &m.errors {
+/// Each judged candidate's share, reason, errors and spread misfit on the ensemble
+/// (`errors` its errors, `baseline` the scenario's as it is, packing by packing).
+fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, baseline: &[f64], scatter: f64) {
+    for (&i, e) in errors {
         let r = &mut ranking[i];
-        let e0 = mean(&judged.baseline_errors[..e.len()]);
+        let e0 = mean(baseline);
         let mean_e = mean(e);
         r.explained = if e0 > 0.0 {
             ((e0 - mean_e.max(scatter)) / e0).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        r.spread_misfit = spread::misfit(&m.comps[&i].iter().collect::<Vec<_>>());
+        r.spread_misfit = spread::misfit(&m.candidates[&i].iter().collect::<Vec<_>>());
         r.why = format!(
             "on {} packings, at its estimate: error {e0:.3} -> {mean_e:.3} (each {}){}. {}",
             e.len(),
@@ -185,7 +179,6 @@ fn score(ranking: &mut [Ranked], m: &Members, judged: &mut Judged, scatter: f64)
         );
         r.ensemble_errors = e.clone();
     }
-    judged.baseline_spread_misfit = spread::misfit(&m.base.iter().collect::<Vec<_>>());
 }
 
 /// The worse candidate's errors less the better's, packing by packing.
@@ -212,34 +205,22 @@ fn contenders(errors: &Errors, among: &[usize]) -> Vec<usize> {
     group
 }
 
-/// The candidates of the ensemble's first packings at their estimate, packing by packing;
-/// a candidate with a failed run is left out (and the failure reported).
-fn on_packings(
+/// Run `runs` in one batch and cut the results into rows of `width`: a row whose every run
+/// succeeded, in order, or `None` (each failure reported in `failed`).
+fn rows(
     study: &Study,
-    ranking: &[Ranked],
-    chosen: &[usize],
-    packings: &[u64],
+    runs: &[StudyRun],
+    width: usize,
     failed: &mut Vec<FailedRun>,
-) -> (Errors, Comparisons) {
-    let mut runs = Vec::new();
-    for &i in chosen {
-        let r = &ranking[i];
-        let tag = format!("{}-ensemble", r.effect);
-        for &s in packings {
-            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
-        }
-    }
-    let mut results = study.run_batch(&runs).into_iter().zip(&runs);
-    let (mut errors, mut comps) = (Errors::new(), Comparisons::new());
-    for &i in chosen {
-        let (mut e, mut c) = (Vec::new(), Vec::new());
-        for _ in packings {
+) -> Vec<Option<Vec<Comparison>>> {
+    let mut results = study.run_batch(runs).into_iter().zip(runs);
+    let mut out = Vec::new();
+    for _ in 0..runs.len() / width.max(1) {
+        let mut row = Vec::new();
+        for _ in 0..width {
             let (r, run) = results.next().expect("one result a run");
             match r {
-                Ok(s) => {
-                    e.push(s.error);
-                    c.push(s.comparison);
-                }
+                Ok(s) => row.push(s.comparison),
                 Err(err) => failed.push(FailedRun {
                     run: run.tag(),
                     error: format!("{err:#}"),
@@ -247,23 +228,46 @@ fn on_packings(
                 }),
             }
         }
-        if e.len() == packings.len() {
-            errors.insert(i, e);
-            comps.insert(i, c);
-        }
+        out.push((row.len() == width).then_some(row));
     }
-    (errors, comps)
+    out
 }
 
-/// One round of growth: the scenario as it is and each candidate of `group` (every judged
-/// one) on up to
-/// [`ADDED`] fresh packings; a packing on which every run succeeded joins the ensemble
-/// (its errors appended), one with a failed run is left out and the failure reported.
+/// The run of judged candidate `r` at its estimate on packing `seed`.
+fn candidate_run(study: &Study, r: &Ranked, seed: u64) -> StudyRun {
+    let tag = format!("{}-ensemble", r.effect);
+    study.run_on(Some(&r.effect), &r.estimate, &tag, seed)
+}
+
+/// The candidates `chosen` at their estimate on the ensemble's first packings, packing by
+/// packing; a candidate with a failed run is left out (and the failure reported).
+fn on_packings(
+    study: &Study,
+    ranking: &[Ranked],
+    chosen: &[usize],
+    packings: &[u64],
+    failed: &mut Vec<FailedRun>,
+) -> BTreeMap<usize, Vec<Comparison>> {
+    let runs: Vec<StudyRun> = chosen
+        .iter()
+        .flat_map(|&i| packings.iter().map(move |&s| (i, s)))
+        .map(|(i, s)| candidate_run(study, &ranking[i], s))
+        .collect();
+    let rows = rows(study, &runs, packings.len(), failed);
+    chosen
+        .iter()
+        .zip(rows)
+        .filter_map(|(&i, row)| row.map(|c| (i, c)))
+        .collect()
+}
+
+/// One round of growth: the scenario as it is and every judged candidate on up to [`ADDED`]
+/// fresh packings; a packing on which every run succeeded joins the ensemble (its
+/// comparisons appended), one with a failed run is left out and the failure reported.
 /// Whether any packing joined.
 fn grow(
     study: &Study,
     ranking: &[Ranked],
-    group: &[usize],
     fresh: &mut impl Iterator<Item = u64>,
     judged: &mut Judged,
     m: &mut Members,
@@ -271,48 +275,25 @@ fn grow(
 ) -> bool {
     let room = MAX_PACKINGS - judged.packings.len();
     let seeds: Vec<u64> = fresh.take(ADDED.min(room)).collect();
+    let group: Vec<usize> = m.candidates.keys().copied().collect();
     let mut runs = Vec::new();
     for &s in &seeds {
         runs.push(StudyRun::Packing { seed: s });
-        for &i in group {
-            let r = &ranking[i];
-            let tag = format!("{}-ensemble", r.effect);
-            runs.push(study.run_on(Some(&r.effect), &r.estimate, &tag, s));
-        }
+        runs.extend(group.iter().map(|&i| candidate_run(study, &ranking[i], s)));
     }
-    let mut results = study.run_batch(&runs).into_iter().zip(&runs);
     let mut joined = false;
-    for &s in &seeds {
-        let mut row = Vec::new();
-        for _ in 0..=group.len() {
-            let (r, run) = results.next().expect("one result a run");
-            match r {
-                Ok(scored) => row.push(scored),
-                Err(err) => failed.push(FailedRun {
-                    run: run.tag(),
-                    error: format!("{err:#}"),
-                    replaced_by: None,
-                }),
-            }
+    for (&s, row) in seeds
+        .iter()
+        .zip(rows(study, &runs, group.len() + 1, failed))
+    {
+        let Some(row) = row else { continue };
+        let mut row = row.into_iter();
+        judged.packings.push(s);
+        m.base.push(row.next().expect("the scenario as it is"));
+        for (i, c) in group.iter().zip(row) {
+            m.candidates.get_mut(i).expect("a judged candidate").push(c);
         }
-        if row.len() == group.len() + 1 {
-            let mut row = row.into_iter();
-            let b = row.next().expect("the scenario as it is");
-            judged.packings.push(s);
-            judged.baseline_errors.push(b.error);
-            m.base.push(b.comparison);
-            for (&i, r) in group.iter().zip(row) {
-                m.errors
-                    .get_mut(&i)
-                    .expect("a judged candidate")
-                    .push(r.error);
-                m.comps
-                    .get_mut(&i)
-                    .expect("a judged candidate")
-                    .push(r.comparison);
-            }
-            joined = true;
-        }
+        joined = true;
     }
     joined
 }

@@ -130,15 +130,14 @@ fn servo(
 /// overshoots every step and chatters at its speed limit (the full-size steel A-1 with
 /// restitution 0.9 held its first increment 5 % above the target for 200,000 steps so).
 fn chatter_note(world: &World, device: &Device, engine: &Engine, k: usize) -> Option<String> {
-    let (share, bound) =
-        device
-            .bodies
-            .dashpot_share_beyond(device.top_cap, 2, world, &engine.neighbours)?;
-    Some(format!(
-        "consolidation increment {k}: the cap contacts' dashpots give the servo's loop gain a share \
-         c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
-         chatters at its speed limit; set consolidation.servo_dashpots = true"
-    ))
+    super::servo_chatter(
+        (world, device, engine),
+        (device.top_cap, 2),
+        &format!(
+            "consolidation increment {k}: the cap contacts' dashpots give the servo's loop gain"
+        ),
+        "consolidation.servo_dashpots",
+    )
 }
 
 /// One load increment of the consolidation servo.

@@ -75,15 +75,12 @@ pub(super) fn follow_cycle(
 /// of its stress servo's loop gain beyond what a servo on PFC's scale stands at its gain (the
 /// cap then chatters at its speed limit, as the consolidation's does).
 pub(super) fn cyclic_chatter(world: &World, device: &Device, engine: &Engine) -> Option<String> {
-    let nb = &engine.neighbours;
-    let (share, bound) = device
-        .bodies
-        .dashpot_share_beyond(device.bottom_cap, 0, world, nb)?;
-    Some(format!(
-        "cyclic shear: the bottom cap contacts' dashpots give its stress servo's loop gain a share \
-         c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' scale stands, so the cap \
-         chatters at its speed limit; set shear.servo_dashpots = true"
-    ))
+    super::servo_chatter(
+        (world, device, engine),
+        (device.bottom_cap, 0),
+        "cyclic shear: the bottom cap contacts' dashpots give its stress servo's loop gain",
+        "shear.servo_dashpots",
+    )
 }
 
 #[cfg(test)]

@@ -25,3 +25,27 @@ pub mod shear_test;
 pub(crate) fn stopped(stage: &'static str) -> impl Fn(crate::engine::StepError) -> crate::Error {
     move |e| crate::Error::from(e).within(format!("the {stage} stage stopped"))
 }
+
+/// A warning when the spring-only servo on `axis` of body `body` has contacts whose dashpots
+/// give its loop gain a share c/(k dt) beyond the bound it stands (it then overshoots every
+/// step and chatters at its speed limit): `what` says whose contacts and which servo, `key`
+/// is the scenario key that makes the servo count them.
+pub(crate) fn servo_chatter(
+    (world, device, engine): (
+        &crate::engine::World,
+        &crate::device::Device,
+        &crate::engine::Engine,
+    ),
+    (body, axis): (crate::device::BodyId, usize),
+    what: &str,
+    key: &str,
+) -> Option<String> {
+    let (share, bound) =
+        device
+            .bodies
+            .dashpot_share_beyond(body, axis, world, &engine.neighbours)?;
+    Some(format!(
+        "{what} a share c/(k dt) = {share:.2}, beyond the {bound:.2} a servo on the springs' \
+         scale stands, so the cap chatters at its speed limit; set {key} = true"
+    ))
+}

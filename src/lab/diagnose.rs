@@ -552,3 +552,34 @@ fn outside(r: &Ranked, scatter: f64) -> Option<String> {
         }),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{outside, Ranked};
+
+    fn judged(errors: Vec<f64>, spread_misfit: Option<f64>) -> Ranked {
+        Ranked {
+            effect: "e".into(),
+            explained: 0.5,
+            estimate: Default::default(),
+            why: String::new(),
+            error: 0.1,
+            ensemble_errors: errors,
+            spread_misfit,
+        }
+    }
+
+    #[test]
+    fn the_data_lie_outside_a_spread_only_past_three_of_them() {
+        let scatter = 0.1;
+        // the spread decides where there is one, whatever the mean error says
+        assert!(outside(&judged(vec![0.5, 0.5, 0.5], Some(2.9)), scatter).is_none());
+        let why = outside(&judged(vec![0.05, 0.05, 0.05], Some(3.2)), scatter).unwrap();
+        assert!(why.contains("3.2 of its ensemble's spreads"), "{why}");
+        // without a spread: twice the scatter in mean error
+        assert!(outside(&judged(vec![0.19, 0.19], None), scatter).is_none());
+        assert!(outside(&judged(vec![0.21, 0.21], None), scatter).is_some());
+        // nothing judged on the ensemble: nothing said
+        assert!(outside(&judged(Vec::new(), None), scatter).is_none());
+    }
+}

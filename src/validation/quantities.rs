@@ -12,12 +12,15 @@
 //!   (ring ux - ideal ux) / cap ux, the ideal falling linearly from the bottom cap's
 //!   displacement to zero at the top cap, at the output row nearest the strain named;
 //! - strain hardening after 3.75 %: the boundary's tau / sigma'_v at the last row of a test
-//!   that reached 10 % over its value at the first row at or past 3.75 %, less one.
+//!   that reached 10 % over its value at the first row at or past 3.75 %, less one;
+//! - softening after the peak: the largest fall of the boundary's tau below the largest tau
+//!   before it, over that largest tau, up to the phase transformation (0 for a curve that
+//!   only rises to it).
 use super::RunData;
 use crate::report::Table;
 
 /// Every quantity [`compute`] knows.
-pub const KNOWN: [&str; 19] = [
+pub const KNOWN: [&str; 20] = [
     "phi_peak_deg",
     "phi_pt_deg",
     "phi_ultimate_deg",
@@ -37,6 +40,7 @@ pub const KNOWN: [&str; 19] = [
     "ring_profile_error_0.5pct",
     "ring_profile_error_3.75pct",
     "stress_ratio_hardening_after_3.75pct",
+    "tau_softening_after_peak",
 ];
 
 /// The strain a test must reach for its "at 10 %" numbers (%).
@@ -108,8 +112,28 @@ pub fn compute(quantity: &str, run: &RunData) -> Option<f64> {
             let ratio = |k: usize| (sv[k] > 0.0).then(|| tau[k].abs() / sv[k]);
             Some(ratio(g.len() - 1)? / ratio(i)? - 1.0)
         }
+        "tau_softening_after_peak" if monotonic => softening(s),
         _ => None,
     }
+}
+
+/// The largest fall of tau below its running peak, over that peak, up to the phase
+/// transformation (the row of least sigma'_v).
+fn softening(s: &Table) -> Option<f64> {
+    let (g, tau, sv) = (s.col("gamma_pct"), s.col("tau_kpa"), s.col("sigma_v_kpa"));
+    let sheared: Vec<usize> = (0..g.len())
+        .filter(|i| g[*i] > 0.0 && sv[*i] > 0.0)
+        .collect();
+    let pt = *sheared.iter().min_by(|a, b| sv[**a].total_cmp(&sv[**b]))?;
+    let mut peak = 0.0f64;
+    let mut fall = 0.0f64;
+    for &i in sheared.iter().filter(|i| **i <= pt) {
+        peak = peak.max(tau[i]);
+        if peak > 0.0 {
+            fall = fall.max((peak - tau[i]) / peak);
+        }
+    }
+    Some(fall)
 }
 
 /// Whether the run is a cyclic test: its summary says so (`shear_mode`); a summary written
@@ -246,6 +270,31 @@ mod tests {
         assert!((compute("phi_ultimate_deg", &r).unwrap() - deg(0.6)).abs() < 1e-12);
         assert_eq!(compute("cycles_to_liquefaction", &r), None);
         assert_eq!(compute("ms1_z_start", &r), None);
+        // tau falls from its peak of 20 to 15 before sigma'_v's least: a quarter
+        assert!((compute("tau_softening_after_peak", &r).unwrap() - 0.25).abs() < 1e-12);
+    }
+
+    /// A curve that only hardens has no softening; a fall after the phase transformation
+    /// is not softening.
+    #[test]
+    fn softening_counts_only_falls_before_the_phase_transformation() {
+        let g = vec![0.0, 1.0, 2.0, 4.0, 6.0];
+        let sv = vec![100.0, 80.0, 70.0, 90.0, 120.0];
+        let curve = |tau: Vec<f64>| {
+            let s = table(&[
+                ("gamma_pct", g.clone()),
+                ("tau_kpa", tau),
+                ("sigma_v_kpa", sv.clone()),
+                ("cycle", vec![0.0; 5]),
+            ]);
+            compute(
+                "tau_softening_after_peak",
+                &run(s, Table::default(), Table::default()),
+            )
+        };
+        assert_eq!(curve(vec![0.0, 10.0, 20.0, 30.0, 40.0]), Some(0.0));
+        assert_eq!(curve(vec![0.0, 10.0, 20.0, 30.0, 5.0]), Some(0.0));
+        assert!((curve(vec![0.0, 40.0, 30.0, 50.0, 60.0]).unwrap() - 0.25).abs() < 1e-12);
     }
 
     /// Ideal simple shear gives no error; rings that stay put give the whole displacement.

@@ -566,6 +566,7 @@ mod tests {
             error: 0.1,
             ensemble_errors: errors,
             spread_misfit,
+            log_density: None,
         }
     }
 

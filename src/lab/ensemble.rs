@@ -4,13 +4,17 @@
 //! between packings as much as an effect does: a candidate can come first there by the luck
 //! of one packing. So the best few candidates run once more at their estimate on the packings
 //! that measured the scatter (the same packings for every candidate, so that two candidates
-//! differ by the effect only), and are ranked by their mean error over the ensemble. Two
-//! candidates whose errors, packing by packing, differ by less than the packings' spread
-//! allows (a paired t-test at 90 %) cannot be told apart on those packings; the ensemble then
-//! grows, two packings a round (every judged candidate and the scenario as it is on each) up
-//! to [`MAX_PACKINGS`], so that its size follows the scatter: three packings where the best
-//! leads clearly, more where the packings' spread hides the difference. A pair still
-//! undecided at the largest ensemble is named in the diagnosis.
+//! differ by the effect only), and are ranked by how likely the measurements are as one more
+//! packing of each: the log predictive density of the data under the candidate's ensemble
+//! (`spread::log_density`), which charges both for a mean far from the data and for a spread
+//! wide enough to cover anything. Two candidates whose densities differ by less than their
+//! jackknife over the packings allows (one-sided, 90 %) cannot be told apart on those
+//! packings; the ensemble then grows, two packings a round (every judged candidate and the
+//! scenario as it is on each) up to [`MAX_PACKINGS`], so that its size follows the scatter:
+//! three packings where the best leads clearly, more where the packings' spread hides the
+//! difference. A pair still undecided at the largest ensemble is named in the diagnosis.
+//! Where the ensemble has fewer than three packings (runs failed) the mean error ranks, with
+//! the paired t-test of the errors, packing by packing (the same jackknife of a mean).
 use super::compare::Comparison;
 use super::probe::{Scored, Study, StudyRun};
 use super::ranking::{FailedRun, Ranked};
@@ -38,6 +42,10 @@ pub struct Judged {
     /// spread and the noise (`spread::misfit`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline_spread_misfit: Option<f64>,
+    /// The log predictive density of the measurements under the scenario as it is on the
+    /// ensemble (`spread::log_density`), against which each judged candidate's is its gain.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub baseline_log_density: Option<f64>,
     /// The pairs the first packings could not tell apart, for which the ensemble grew (empty
     /// when the first packings decided).
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -70,6 +78,63 @@ impl Members {
 
 fn mean(e: &[f64]) -> f64 {
     e.iter().sum::<f64>() / e.len().max(1) as f64
+}
+
+/// A candidate's standing on the ensemble, higher better, with its jackknife replicates
+/// (the standing with each packing left out in turn).
+#[derive(Debug, Clone, PartialEq)]
+struct Standing {
+    value: f64,
+    replicates: Vec<f64>,
+}
+
+impl Standing {
+    /// The mean error negated, its replicates the means with one packing left out (whose
+    /// jackknife is the paired t-test's standard error).
+    fn of_errors(e: &[f64]) -> Standing {
+        let n = e.len();
+        let sum: f64 = e.iter().sum();
+        Standing {
+            value: -mean(e),
+            replicates: if n < 2 {
+                Vec::new()
+            } else {
+                e.iter().map(|x| -(sum - x) / (n - 1) as f64).collect()
+            },
+        }
+    }
+}
+
+/// Each judged candidate's standing: its log predictive density where every candidate has
+/// one with its replicates (three packings or more), else its mean error.
+fn standings(m: &Members) -> BTreeMap<usize, Standing> {
+    let density: Option<BTreeMap<usize, Standing>> = m
+        .candidates
+        .iter()
+        .map(|(&i, c)| {
+            let members: Vec<&Comparison> = c.iter().collect();
+            Some((
+                i,
+                Standing {
+                    value: spread::log_density(&members)?,
+                    replicates: spread::log_density_left_out(&members)?,
+                },
+            ))
+        })
+        .collect();
+    density.unwrap_or_else(|| {
+        m.errors()
+            .into_iter()
+            .map(|(i, e)| (i, Standing::of_errors(&e)))
+            .collect()
+    })
+}
+
+/// `among` best first by their standing.
+fn by_standing(s: &BTreeMap<usize, Standing>, among: &[usize]) -> Vec<usize> {
+    let mut order: Vec<usize> = among.to_vec();
+    order.sort_by(|a, b| s[b].value.total_cmp(&s[a].value));
+    order
 }
 
 /// Run the best [`JUDGED`] candidates of `ranking` that explain anything at their estimate
@@ -112,7 +177,7 @@ pub fn judge(
         .skip(3)
         .filter(|s| !packings.contains(s));
     let all: Vec<usize> = m.candidates.keys().copied().collect();
-    let mut group = contenders(&m.errors(), &all);
+    let mut group = contenders(&standings(&m), &all);
     for &other in group.iter().skip(1) {
         judged.grew_for.push([
             ranking[group[0]].effect.clone(),
@@ -125,19 +190,21 @@ pub fn judge(
         if !grow(study, ranking, &mut fresh, &mut judged, &mut m, failed) {
             break;
         }
-        group = contenders(&m.errors(), &all);
+        group = contenders(&standings(&m), &all);
     }
     let errors = m.errors();
+    let standing = standings(&m);
     judged.baseline_errors = m.base.iter().map(|c| c.error).collect();
-    judged.baseline_spread_misfit = spread::misfit(&m.base.iter().collect::<Vec<_>>());
-    score(ranking, &m, &errors, &judged.baseline_errors, scatter);
-    // the judged candidates first, by their mean error; the rest as they were
-    let mut order = all;
-    order.sort_by(|a, b| mean(&errors[a]).total_cmp(&mean(&errors[b])));
+    let base: Vec<&Comparison> = m.base.iter().collect();
+    judged.baseline_spread_misfit = spread::misfit(&base);
+    judged.baseline_log_density = spread::log_density(&base);
+    score(ranking, &m, &errors, &judged, scatter);
+    // the judged candidates first, by their standing; the rest as they were
+    let order = by_standing(&standing, &all);
     // pairs the ensemble cannot tell apart: each against the best
     if let Some(&best) = order.first() {
         for &other in order.iter().skip(1) {
-            if !apart(&paired(&errors[&other], &errors[&best])) {
+            if !apart(&standing[&best], &standing[&other]) {
                 judged
                     .undecided
                     .push([ranking[best].effect.clone(), ranking[other].effect.clone()]);
@@ -152,21 +219,27 @@ pub fn judge(
     judged
 }
 
-/// Each judged candidate's share, reason, errors and spread misfit on the ensemble
-/// (`errors` its errors, `baseline` the scenario's as it is, packing by packing).
-fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, baseline: &[f64], scatter: f64) {
+/// Each judged candidate's share, reason, errors, spread misfit and log density on the
+/// ensemble (`errors` its errors packing by packing, `judged` the scenario's as it is).
+fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, judged: &Judged, scatter: f64) {
+    let e0 = mean(&judged.baseline_errors);
     for (&i, e) in errors {
         let r = &mut ranking[i];
-        let e0 = mean(baseline);
         let mean_e = mean(e);
         r.explained = if e0 > 0.0 {
             ((e0 - mean_e.max(scatter)) / e0).clamp(0.0, 1.0)
         } else {
             0.0
         };
-        r.spread_misfit = spread::misfit(&m.candidates[&i].iter().collect::<Vec<_>>());
+        let members: Vec<&Comparison> = m.candidates[&i].iter().collect();
+        r.spread_misfit = spread::misfit(&members);
+        r.log_density = spread::log_density(&members);
+        let density = match (r.log_density, judged.baseline_log_density) {
+            (Some(l), Some(l0)) => format!(", log density {l0:.2} -> {l:.2}"),
+            _ => String::new(),
+        };
         r.why = format!(
-            "on {} packings, at its estimate: error {e0:.3} -> {mean_e:.3} (each {}){}. {}",
+            "on {} packings, at its estimate: error {e0:.3} -> {mean_e:.3} (each {}){density}{}. {}",
             e.len(),
             e.iter()
                 .map(|x| format!("{x:.3}"))
@@ -181,27 +254,15 @@ fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, baseline: &[f64],
     }
 }
 
-/// The worse candidate's errors less the better's, packing by packing.
-fn paired(worse: &[f64], better: &[f64]) -> Vec<f64> {
-    worse.iter().zip(better).map(|(a, b)| a - b).collect()
-}
-
-/// Among candidates `among`, the best by its mean
-/// error and those the packings cannot tell from it; the best alone when every other is
-/// apart.
-fn contenders(errors: &Errors, among: &[usize]) -> Vec<usize> {
-    let mut order: Vec<usize> = among.to_vec();
-    order.sort_by(|a, b| mean(&errors[a]).total_cmp(&mean(&errors[b])));
+/// Among candidates `among`, the best by its standing and those the packings cannot tell
+/// from it; the best alone when every other is apart.
+fn contenders(s: &BTreeMap<usize, Standing>, among: &[usize]) -> Vec<usize> {
+    let order = by_standing(s, among);
     let Some(&best) = order.first() else {
         return Vec::new();
     };
     let mut group = vec![best];
-    group.extend(
-        order
-            .iter()
-            .skip(1)
-            .filter(|o| !apart(&paired(&errors[o], &errors[&best]))),
-    );
+    group.extend(order.iter().skip(1).filter(|o| !apart(&s[&best], &s[o])));
     group
 }
 
@@ -298,40 +359,75 @@ fn grow(
     joined
 }
 
-/// Whether paired differences `d` (the worse candidate's errors less the better's, packing
-/// by packing) put the two apart: their mean above its one-sided 90 % bound of zero.
-pub fn apart(d: &[f64]) -> bool {
-    let n = d.len() as f64;
-    if d.len() < 2 {
+/// Whether the packings put `better` ahead of `worse`: the difference of their standings
+/// above its one-sided 90 % bound of zero, its standard error the jackknife's over the
+/// packings they share (sqrt((n - 1) / n sum (d_i - mean d)^2) of the replicates'
+/// differences d_i; for mean errors, the paired t-test).
+fn apart(better: &Standing, worse: &Standing) -> bool {
+    let d: Vec<f64> = better
+        .replicates
+        .iter()
+        .zip(&worse.replicates)
+        .map(|(a, b)| a - b)
+        .collect();
+    let n = d.len();
+    if n < 2 {
         return false;
     }
-    let m = d.iter().sum::<f64>() / n;
-    let sd = (d.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0)).sqrt();
-    let t = super::student::upper_quantile(d.len() - 1, 0.10);
-    m > t * sd / n.sqrt() && m > 0.0
+    let dm = d.iter().sum::<f64>() / n as f64;
+    let se = ((n - 1) as f64 / n as f64 * d.iter().map(|x| (x - dm).powi(2)).sum::<f64>()).sqrt();
+    let gap = better.value - worse.value;
+    let t = super::student::upper_quantile(n - 1, 0.10);
+    gap > 0.0 && gap > t * se
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{apart, contenders, Errors};
+    use super::{apart, contenders, Standing};
+    use std::collections::BTreeMap;
+
+    /// Whether a candidate whose errors are `d` worse, packing by packing, than another's is
+    /// apart from it (the paired t-test on the errors).
+    fn behind_by(d: &[f64]) -> bool {
+        let zero = vec![0.0; d.len()];
+        apart(&Standing::of_errors(&zero), &Standing::of_errors(d))
+    }
 
     #[test]
     fn paired_differences_are_apart_only_beyond_their_spread() {
         // the same lead on every packing: apart
-        assert!(apart(&[0.1, 0.12, 0.11]));
+        assert!(behind_by(&[0.1, 0.12, 0.11]));
         // a lead on one packing, a loss on another: not apart
-        assert!(!apart(&[0.3, -0.1, 0.05]));
+        assert!(!behind_by(&[0.3, -0.1, 0.05]));
         // one packing cannot tell
-        assert!(!apart(&[0.5]));
+        assert!(!behind_by(&[0.5]));
         // a mean lead of 0.1 with a spread of 0.05 on 3 packings: t = 3.46 > 1.886
-        assert!(apart(&[0.05, 0.1, 0.15]));
+        assert!(behind_by(&[0.05, 0.1, 0.15]));
         // the same spread around a lead of 0.04: t = 1.39, not apart
-        assert!(!apart(&[-0.01, 0.04, 0.09]));
+        assert!(!behind_by(&[-0.01, 0.04, 0.09]));
+        // the worse never apart ahead of the better
+        assert!(!behind_by(&[-0.1, -0.12, -0.11]));
+    }
+
+    #[test]
+    fn log_densities_are_apart_beyond_their_jackknife() {
+        let at = |value: f64, replicates: [f64; 3]| Standing {
+            value,
+            replicates: replicates.to_vec(),
+        };
+        let best = at(1.0, [1.0, 1.2, 0.8]);
+        // the same gap of 0.5 with every packing left out: no spread, apart
+        assert!(apart(&best, &at(0.5, [0.5, 0.7, 0.3])));
+        // replicate gaps 0.5, 0.1, 0.9: jackknife se sqrt(2/3 0.32) = 0.46, and
+        // 0.5 < 1.886 x 0.46
+        assert!(!apart(&best, &at(0.5, [0.5, 1.1, -0.1])));
+        // scaled down four times the spread: se 0.115, 0.5 > 0.218
+        assert!(apart(&best, &at(0.5, [0.5, 0.8, 0.2])));
     }
 
     #[test]
     fn the_ensemble_grows_only_for_those_it_cannot_tell_from_the_best() {
-        let errors: Errors = [
+        let errors: BTreeMap<usize, Standing> = [
             (0, vec![0.20, 0.22, 0.21]),
             // behind the best by 0.1 on every packing: apart
             (1, vec![0.30, 0.32, 0.31]),
@@ -339,6 +435,7 @@ mod tests {
             (2, vec![0.15, 0.30, 0.25]),
         ]
         .into_iter()
+        .map(|(i, e)| (i, Standing::of_errors(&e)))
         .collect();
         assert_eq!(contenders(&errors, &[0, 1, 2]), vec![0, 2]);
         // the best is the lowest mean, whatever the order asked in

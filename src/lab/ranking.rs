@@ -28,6 +28,10 @@ pub struct Ranked {
     /// response in units of its spread and the noise (`spread::misfit`: about 1 inside it).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub spread_misfit: Option<f64>,
+    /// For the best candidates, the log predictive density of the measurements under the
+    /// ensemble (`spread::log_density`, higher is more likely), by which they are ranked.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub log_density: Option<f64>,
 }
 
 /// A run of the diagnosis that failed.
@@ -63,6 +67,7 @@ pub(crate) fn rank(
                 error: e0,
                 ensemble_errors: Vec::new(),
                 spread_misfit: None,
+                log_density: None,
             });
             continue;
         }
@@ -127,6 +132,7 @@ pub(crate) fn rank(
             error: best.1.error,
             ensemble_errors: Vec::new(),
             spread_misfit: None,
+            log_density: None,
         });
     }
     // equal shares (both at the scatter) go to the lower error

@@ -31,17 +31,10 @@ pub fn noise(series: &[f64]) -> f64 {
     (s / (6.0 * (series.len() - 2) as f64)).sqrt()
 }
 
-/// The measurements' misfit to the ensemble of `members` (one comparison a packing, against
-/// the same measurements), in units of its spread and the noise (see the module
-/// documentation); `None` for fewer than two members or no common sample.
-pub fn misfit(members: &[&Comparison]) -> Option<f64> {
-    let k = members.len();
-    if k < 2 {
-        return None;
-    }
-    // the samples every member compared: the first ones, in the measurements' order
+/// How many samples every member compared: the first ones, in the measurements' order.
+fn common(members: &[&Comparison]) -> usize {
     let first = &members[0].residuals;
-    let n = members
+    members
         .iter()
         .map(|m| {
             m.residuals
@@ -51,34 +44,121 @@ pub fn misfit(members: &[&Comparison]) -> Option<f64> {
                 .count()
         })
         .min()
-        .unwrap_or(0);
-    if n == 0 {
-        return None;
-    }
-    let mut total = 0.0;
-    for c in 0..3 {
-        let meas: Vec<f64> = first[..n].iter().map(|r| r.2[c]).collect();
-        let sigma = noise(&meas);
-        let range = meas.iter().fold(f64::MIN, |a, b| a.max(*b))
-            - meas.iter().fold(f64::MAX, |a, b| a.min(*b));
-        // a floor for a channel that neither the packings nor the noise move
-        let floor = 1e-3 * if range > 0.0 { range } else { 1.0 };
-        let mut z2 = 0.0;
-        for (j, m) in meas.iter().enumerate() {
+        .unwrap_or(0)
+}
+
+/// One measured sample against the ensemble's prediction of one more packing.
+struct Sample {
+    /// The measured value less the ensemble's mean.
+    lead: f64,
+    /// The prediction variance: s^2 (1 + 1/K) plus the noise's and the floor's.
+    var: f64,
+    /// The channel's scale (its measured range), which makes the densities of the three
+    /// channels comparable.
+    scale: f64,
+}
+
+/// The first `n` samples of channel `c` against the ensemble of `members`.
+fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
+    let k = members.len();
+    let first = &members[0].residuals;
+    let meas: Vec<f64> = first[..n].iter().map(|r| r.2[c]).collect();
+    let sigma = noise(&meas);
+    let range =
+        meas.iter().fold(f64::MIN, |a, b| a.max(*b)) - meas.iter().fold(f64::MAX, |a, b| a.min(*b));
+    let scale = if range > 0.0 { range } else { 1.0 };
+    // a floor for a channel that neither the packings nor the noise move
+    let floor = 1e-3 * scale;
+    meas.iter()
+        .enumerate()
+        .map(|(j, m)| {
             let sims: Vec<f64> = members.iter().map(|x| x.residuals[j].1[c]).collect();
             let mean = sims.iter().sum::<f64>() / k as f64;
             let s2 = sims.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
-            let var = s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor;
-            z2 += (m - mean).powi(2) / var;
-        }
-        total += (z2 / n as f64).sqrt();
+            Sample {
+                lead: m - mean,
+                var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
+                scale,
+            }
+        })
+        .collect()
+}
+
+/// `per_channel` of each of tau, sigma'_v and r_u's samples against the ensemble of
+/// `members`, averaged over the three; `None` for fewer than two members or no common
+/// sample.
+fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64) -> Option<f64> {
+    if members.len() < 2 {
+        return None;
     }
-    Some(total / 3.0)
+    let n = common(members);
+    if n == 0 {
+        return None;
+    }
+    Some(
+        (0..3)
+            .map(|c| per_channel(&samples(members, n, c)))
+            .sum::<f64>()
+            / 3.0,
+    )
+}
+
+/// The measurements' misfit to the ensemble of `members` (one comparison a packing, against
+/// the same measurements), in units of its spread and the noise (see the module
+/// documentation); `None` for fewer than two members or no common sample.
+pub fn misfit(members: &[&Comparison]) -> Option<f64> {
+    over_channels(members, |s| {
+        (s.iter().map(|x| x.lead * x.lead / x.var).sum::<f64>() / s.len() as f64).sqrt()
+    })
+}
+
+/// The log predictive density of the measurements under the ensemble of `members`, per
+/// sample and averaged over the channels, each channel in units of its measured range.
+///
+/// The misfit alone rewards a wide ensemble: data one spread from a mean are as likely,
+/// in spreads, under a candidate whose packings disagree by a lot as under one whose
+/// packings agree. The density charges for the width. With K packings whose mean and spread
+/// are both estimated, one more packing's response at a sample is Student's t with K - 1
+/// degrees of freedom about the mean, of scale sqrt(s^2 (1 + 1/K) + sigma^2) (the noise
+/// added to the scale, an approximation where it dominates); its heavy tails keep a few
+/// samples where three packings happened to agree from deciding the whole score. Higher is
+/// better; differences between candidates on the same data are what count.
+pub fn log_density(members: &[&Comparison]) -> Option<f64> {
+    let df = members.len().saturating_sub(1).max(1);
+    over_channels(members, |s| {
+        s.iter()
+            .map(|x| {
+                super::student::ln_pdf(x.lead / x.var.sqrt(), df)
+                    - 0.5 * (x.var / (x.scale * x.scale)).ln()
+            })
+            .sum::<f64>()
+            / s.len() as f64
+    })
+}
+
+/// The log density of [`log_density`] with each member left out in turn (the jackknife's
+/// replicates, from which the uncertainty of a difference between two candidates on the
+/// same packings follows); `None` for fewer than three members.
+pub fn log_density_left_out(members: &[&Comparison]) -> Option<Vec<f64>> {
+    if members.len() < 3 {
+        return None;
+    }
+    (0..members.len())
+        .map(|i| {
+            let rest: Vec<&Comparison> = members
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| *j != i)
+                .map(|(_, m)| *m)
+                .collect();
+            log_density(&rest)
+        })
+        .collect()
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{misfit, noise};
+    use super::{log_density, log_density_left_out, misfit, noise};
     use crate::lab::compare::{ChannelErrors, Comparison};
 
     fn comparison(rows: Vec<(f64, [f64; 3], [f64; 3])>) -> Comparison {
@@ -99,7 +179,12 @@ mod tests {
     /// Three packings at mu - d, mu, mu + d along a straight line (the measurements' noise
     /// estimate is 0 there), the data `lead` prediction spreads above their mean.
     fn ensemble(lead: f64) -> Vec<Comparison> {
-        let d = [2.0, 5.0, 0.01];
+        wide(lead, 1.0)
+    }
+
+    /// [`ensemble`] with the packings `width` times as far apart.
+    fn wide(lead: f64, width: f64) -> Vec<Comparison> {
+        let d = [2.0 * width, 5.0 * width, 0.01 * width];
         (0..3)
             .map(|m| {
                 let rows = (0..50)
@@ -128,6 +213,39 @@ mod tests {
         // one packing has no spread
         let e = ensemble(1.0);
         assert!(misfit(&[&e[0]]).is_none());
+    }
+
+    #[test]
+    fn the_log_density_is_the_t_of_one_more_packing_and_charges_for_width() {
+        use crate::lab::student::ln_pdf;
+        // the measured ranges over the 50 samples: 4.9, 4.9 and 0.049
+        let range = [4.9, 4.9, 0.049];
+        let spread = [2.0, 5.0, 0.01].map(|d: f64| d * (4.0f64 / 3.0).sqrt());
+        for lead in [0.0, 1.0, 3.0] {
+            let e = ensemble(lead);
+            let l = log_density(&e.iter().collect::<Vec<_>>()).unwrap();
+            let want = (0..3)
+                .map(|c| ln_pdf(lead, 2) - (spread[c] / range[c]).ln())
+                .sum::<f64>()
+                / 3.0;
+            assert!((l - want).abs() < 1e-4, "lead {lead}: {l} for {want}");
+        }
+        // the same data, 1 spread from a narrow ensemble or half a spread from one twice as
+        // wide: the misfit prefers the wide one, the density the narrow one (by ln 2 less
+        // the t's 1.5 ln(3 / 2.25))
+        let narrow = ensemble(1.0);
+        let broad = wide(0.5, 2.0);
+        let (n, b) = (
+            narrow.iter().collect::<Vec<_>>(),
+            broad.iter().collect::<Vec<_>>(),
+        );
+        assert!(misfit(&b).unwrap() < misfit(&n).unwrap());
+        let gain = log_density(&n).unwrap() - log_density(&b).unwrap();
+        let want = 2f64.ln() - 1.5 * (3.0f64 / 2.25).ln();
+        assert!((gain - want).abs() < 1e-3, "gain {gain} for {want}");
+        // one packing left out at a time: one replicate a packing, none for two packings
+        assert_eq!(log_density_left_out(&n).unwrap().len(), 3);
+        assert!(log_density_left_out(&n[..2]).is_none());
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Student's t distribution: the quantile behind calibrate's prediction interval and the
 //! ensemble's paired test, for any number of degrees of freedom (the closed forms of
-//! Abramowitz and Stegun 26.7.3-4 for integer degrees of freedom, inverted by bisection).
+//! Abramowitz and Stegun 26.7.3-4 for integer degrees of freedom, inverted by bisection),
+//! and its log density, the predictive of one more packing about an ensemble's mean.
 
 /// P(|T| <= t) for Student's t with `df` >= 1 degrees of freedom.
 fn central(t: f64, df: usize) -> f64 {
@@ -52,9 +53,53 @@ pub fn upper_quantile(df: usize, tail: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
+/// ln Gamma(n / 2) for an integer n >= 1, from Gamma(1/2) = sqrt(pi), Gamma(1) = 1 and
+/// Gamma(x + 1) = x Gamma(x).
+fn ln_gamma_half(n: usize) -> f64 {
+    let mut x = if n % 2 == 1 { 0.5 } else { 1.0 };
+    let mut v = if n % 2 == 1 {
+        0.5 * std::f64::consts::PI.ln()
+    } else {
+        0.0
+    };
+    while 2.0 * x < n as f64 - 0.5 {
+        v += x.ln();
+        x += 1.0;
+    }
+    v
+}
+
+/// The log density at `t` of Student's t with `df` >= 1 degrees of freedom (unit scale).
+pub fn ln_pdf(t: f64, df: usize) -> f64 {
+    let nu = df.max(1) as f64;
+    ln_gamma_half(df.max(1) + 1)
+        - ln_gamma_half(df.max(1))
+        - 0.5 * (nu * std::f64::consts::PI).ln()
+        - 0.5 * (nu + 1.0) * (1.0 + t * t / nu).ln()
+}
+
 #[cfg(test)]
 mod tests {
-    use super::upper_quantile;
+    use super::{ln_pdf, upper_quantile};
+
+    /// Against closed forms: the Cauchy (df 1), df 2 (2 + t^2)^(-3/2), df 3
+    /// 6 sqrt(3) / (pi (3 + t^2)^2), and the normal for many degrees of freedom.
+    #[test]
+    fn the_t_density_matches_its_closed_forms() {
+        use std::f64::consts::PI;
+        for t in [0.0, 0.7, 2.5, 10.0] {
+            let cauchy = (1.0 / (PI * (1.0 + t * t))).ln();
+            let two = (2.0 + t * t).powf(-1.5_f64).ln();
+            let three = (6.0 * 3f64.sqrt() / (PI * (3.0 + t * t).powi(2))).ln();
+            let normal = -0.5 * (2.0 * PI).ln() - 0.5 * t * t;
+            assert!((ln_pdf(t, 1) - cauchy).abs() < 1e-12, "t {t}");
+            assert!((ln_pdf(t, 2) - two).abs() < 1e-12, "t {t}");
+            assert!((ln_pdf(t, 3) - three).abs() < 1e-12, "t {t}");
+            if t < 3.0 {
+                assert!((ln_pdf(t, 100_000) - normal).abs() < 1e-3, "t {t}");
+            }
+        }
+    }
 
     /// Against the printed tables (one-sided 90 % and 95 %, df 1-10, 30) and the normal's
     /// quantiles for many degrees of freedom; 2e-3 would catch any wrong factor.

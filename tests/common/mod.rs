@@ -156,8 +156,9 @@ pub fn load_shear(path: &Path, set: &[String]) -> sheardem::scenario::shear::She
 
 /// What a diagnosis' ensemble must hold whatever the data: one baseline error a packing, the
 /// judged candidates' errors on every packing, growth past the first packings only for a
-/// pair they could not tell apart, and a pair left undecided only where the ensemble reached
-/// its largest size (or a run failed on the way).
+/// pair they could not tell apart, a pair left undecided only where the ensemble reached
+/// its largest size (or a run failed on the way), and the judged candidates first, ranked by
+/// their log predictive density where the ensemble has three packings or more.
 pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
     use sheardem::lab::ensemble::MAX_PACKINGS;
     let e = &d.ensemble;
@@ -167,6 +168,28 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
         assert_eq!(r.ensemble_errors.len(), k, "{}: {e:?}", r.effect);
     }
     assert!(k <= MAX_PACKINGS, "{e:?}");
+    let judged: Vec<_> = d
+        .ranking
+        .iter()
+        .take_while(|r| !r.ensemble_errors.is_empty())
+        .collect();
+    assert_eq!(
+        judged.len(),
+        d.ranking
+            .iter()
+            .filter(|r| !r.ensemble_errors.is_empty())
+            .count(),
+        "the judged candidates come first: {:?}",
+        d.ranking
+    );
+    if k >= 3 && !judged.is_empty() {
+        let l: Vec<f64> = judged.iter().map(|r| r.log_density.unwrap()).collect();
+        assert!(
+            l.windows(2).all(|w| w[0] >= w[1]),
+            "judged not by log density: {l:?}"
+        );
+        assert!(e.baseline_log_density.is_some(), "{e:?}");
+    }
     if k > 3 {
         assert!(!e.grew_for.is_empty(), "grew for nothing: {e:?}");
     }

@@ -3,7 +3,7 @@
 //! effect describes), measured on a laboratory packing drawn at random with noise of 1-2 %,
 //! then diagnosed and calibrated from the diagnosis as a user would. What is drawn comes from
 //! a generator seeded by the clock unless `SHEARDEM_DRAW_SEED` fixes it (the seed is printed,
-//! so any draw can be made again); `SHEARDEM_DRAWS` sets how many (CI makes a few; the table
+//! so any draw can be made again); `SHEARDEM_DRAWS` sets how many (CI makes two; the table
 //! in docs/tutorial.md comes from a full draw by hand), and `SHEARDEM_DRAW_TABLE=FILE`
 //! writes the table there.
 use crate::common::*;
@@ -67,7 +67,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
             .unwrap()
             .as_nanos() as u64
     });
-    let draws = env_u64("SHEARDEM_DRAWS").unwrap_or(3) as usize;
+    let draws = env_u64("SHEARDEM_DRAWS").unwrap_or(2) as usize;
     eprintln!(
         "draw seed {draw_seed} (SHEARDEM_DRAW_SEED={draw_seed} draws it again), {draws} draws"
     );

@@ -120,14 +120,11 @@ pub fn compute(quantity: &str, run: &RunData) -> Option<f64> {
 /// The largest fall of tau below its running peak, over that peak, up to the phase
 /// transformation (the row of least sigma'_v).
 fn softening(s: &Table) -> Option<f64> {
-    let (g, tau, sv) = (s.col("gamma_pct"), s.col("tau_kpa"), s.col("sigma_v_kpa"));
-    let sheared: Vec<usize> = (0..g.len())
-        .filter(|i| g[*i] > 0.0 && sv[*i] > 0.0)
-        .collect();
-    let pt = *sheared.iter().min_by(|a, b| sv[**a].total_cmp(&sv[**b]))?;
+    let tau = s.col("tau_kpa");
+    let (sheared, _) = up_to_phase_transformation(s)?;
     let mut peak = 0.0f64;
     let mut fall = 0.0f64;
-    for &i in sheared.iter().filter(|i| **i <= pt) {
+    for &i in &sheared {
         peak = peak.max(tau[i]);
         if peak > 0.0 {
             fall = fall.max((peak - tau[i]) / peak);
@@ -170,19 +167,26 @@ fn kx_over_ky(ms1: &Table, i: usize) -> Option<f64> {
     (*ky > 0.0).then(|| kx / ky)
 }
 
+/// The sheared rows (strain and sigma'_v above zero) up to the phase transformation, the
+/// row of least sigma'_v, and that row.
+fn up_to_phase_transformation(s: &Table) -> Option<(Vec<usize>, usize)> {
+    let (g, sv) = (s.col("gamma_pct"), s.col("sigma_v_kpa"));
+    let sheared = (0..g.len()).filter(|i| g[*i] > 0.0 && sv[*i] > 0.0);
+    let pt = sheared.clone().min_by(|a, b| sv[*a].total_cmp(&sv[*b]))?;
+    Some((sheared.filter(|i| *i <= pt).collect(), pt))
+}
+
 /// Boundary friction angle at the peak, the phase transformation or the ultimate state.
 fn friction_angle(s: &Table, which: &str) -> Option<f64> {
     let (g, tau, sv) = (s.col("gamma_pct"), s.col("tau_kpa"), s.col("sigma_v_kpa"));
     let phi = |i: usize| (tau[i] / sv[i]).atan().to_degrees();
-    let sheared: Vec<usize> = (0..g.len())
-        .filter(|i| g[*i] > 0.0 && sv[*i] > 0.0)
-        .collect();
-    let pt = *sheared.iter().min_by(|a, b| sv[**a].total_cmp(&sv[**b]))?;
+    let (sheared, pt) = up_to_phase_transformation(s)?;
     match which {
         "phi_pt_deg" => Some(phi(pt)),
         "phi_peak_deg" => {
-            let upto = sheared.iter().filter(|i| **i <= pt);
-            let peak = upto.max_by(|a, b| tau[**a].total_cmp(&tau[**b]))?;
+            let peak = sheared
+                .iter()
+                .max_by(|a, b| tau[**a].total_cmp(&tau[**b]))?;
             Some(phi(*peak))
         }
         _ => reached(s, TEN_PCT).then(|| phi(g.len() - 1)),

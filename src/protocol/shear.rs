@@ -8,7 +8,7 @@ use super::consolidate::ConsolidatedSpecimen;
 use super::cyclic::{cyclic_chatter, follow_cycle, set_cyclic_target};
 use super::prepare::Stages;
 use super::progress::Progress;
-use super::shear_files::{ShearFiles, SHEAR_COLUMNS};
+use super::shear_files::ShearFiles;
 use super::shear_state::{ShearLoop, ShearSetup};
 use super::stopped;
 use crate::device::{Device, Drive};
@@ -16,9 +16,7 @@ use crate::effects::{Effect, RunCtx, Stage};
 use crate::engine::{Engine, World};
 use crate::measure::boundary::{self, Channels, Reference};
 use crate::measure::quasi_static;
-use crate::measure::regions;
-use crate::output::ms::MsTables;
-use crate::output::{num, CsvOut};
+use crate::output::num;
 use crate::scenario::shear::ShearSpec;
 use crate::Result;
 use std::path::{Path, PathBuf};
@@ -89,47 +87,6 @@ fn log_row(
         ls.ub_n += 1;
     }
     Ok(())
-}
-
-/// The shear stage's output files in `out`: shear.csv, rings.csv, the measurement spheres'
-/// tables (where measurement is on) and the snapshot series (where asked for).
-fn shear_files(
-    st: &Stages,
-    world: &World,
-    device: &Device,
-    engine: &Engine,
-    out: &Path,
-) -> Result<ShearFiles> {
-    let sc = &st.sc;
-    let sh = &sc.shear;
-    let ms = if sc.measurement.enabled {
-        let (bz, tz) = boundary::cap_faces(world, device);
-        let axis = world.walls.get(device.caps()[0]).origin();
-        let spheres = regions::layout(
-            &sc.measurement.layout(),
-            regions::d50(&world.particles.radius),
-            (axis.x, axis.y),
-            device.half_width_m,
-            bz,
-            tz,
-        );
-        Some(MsTables::create(out, spheres, world, &engine.neighbours)?)
-    } else {
-        None
-    };
-    Ok(ShearFiles {
-        shear: CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?,
-        rings: CsvOut::create(
-            &out.join("rings.csv"),
-            &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
-        )?,
-        ms,
-        snapshots: if sh.snapshot_interval_strain_pct > 0.0 {
-            Some(crate::output::vtk::Series::new(&out.join("vtk"))?)
-        } else {
-            None
-        },
-    })
 }
 
 /// The start of shear: rings carried by the top cap, drives, effects' stage start, the warm
@@ -207,7 +164,7 @@ fn begin_shear(
             device.bodies.bodies[b].drive[0] = Drive::Velocity(share * sh.velocity_m_s);
         }
     }
-    let files = shear_files(st, world, device, engine, out)?;
+    let files = ShearFiles::create(st, world, device, engine, out)?;
     let ls = ShearLoop {
         h0,
         sigma_v0,

@@ -1,7 +1,11 @@
 //! The files the shear stage writes as it goes (shear.csv, rings.csv, ms.csv, VTK snapshots),
 //! kept in step with the stage's checkpoints: a resumed stage reopens them where its
 //! checkpoint left them.
+use super::prepare::Stages;
 use super::shear_state::ShearLoop;
+use crate::device::Device;
+use crate::engine::{Engine, World};
+use crate::measure::boundary;
 use crate::measure::regions;
 use crate::output::ms::MsTables;
 use crate::output::CsvOut;
@@ -10,7 +14,7 @@ use crate::Vec3;
 use std::path::Path;
 
 /// Columns of shear.csv.
-pub(super) const SHEAR_COLUMNS: [&str; 18] = [
+const SHEAR_COLUMNS: [&str; 18] = [
     "time_s",
     "cycle",
     "gamma_pct",
@@ -40,6 +44,47 @@ pub(super) struct ShearFiles {
 }
 
 impl ShearFiles {
+    /// The shear stage's output files in `out`: shear.csv, rings.csv, the measurement spheres'
+    /// tables (where measurement is on) and the snapshot series (where asked for).
+    pub(super) fn create(
+        st: &Stages,
+        world: &World,
+        device: &Device,
+        engine: &Engine,
+        out: &Path,
+    ) -> Result<Self> {
+        let sc = &st.sc;
+        let sh = &sc.shear;
+        let ms = if sc.measurement.enabled {
+            let (bz, tz) = boundary::cap_faces(world, device);
+            let axis = world.walls.get(device.caps()[0]).origin();
+            let spheres = regions::layout(
+                &sc.measurement.layout(),
+                regions::d50(&world.particles.radius),
+                (axis.x, axis.y),
+                device.half_width_m,
+                bz,
+                tz,
+            );
+            Some(MsTables::create(out, spheres, world, &engine.neighbours)?)
+        } else {
+            None
+        };
+        Ok(Self {
+            shear: CsvOut::create(&out.join("shear.csv"), &SHEAR_COLUMNS)?,
+            rings: CsvOut::create(
+                &out.join("rings.csv"),
+                &["time_s", "gamma_pct", "ring", "z_mm", "ux_mm"],
+            )?,
+            ms,
+            snapshots: if sh.snapshot_interval_strain_pct > 0.0 {
+                Some(crate::output::vtk::Series::new(&out.join("vtk"))?)
+            } else {
+                None
+            },
+        })
+    }
+
     /// Flush and sync everything; remember where each file stands in `ls`.
     pub(super) fn mark(&mut self, ls: &mut ShearLoop) -> Result<()> {
         let ms = match self.ms.as_mut() {

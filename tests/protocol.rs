@@ -588,3 +588,66 @@ fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
     assert!(!counted.2.contains(cure), "{counted:?}");
     assert!(2 * counted.1 < springs.1, "{counted:?} {springs:?}");
 }
+
+/// The void-ratio targeting grows the radii once and starts every try from that packing
+/// (nothing in the expansion depends on the preparation friction it searches): the try it
+/// keeps must be the very preparation one try at that friction makes, row for row.
+#[test]
+fn a_targeting_try_is_the_preparation_one_try_at_its_friction_makes() {
+    let t = tmp();
+    let sc = "scenarios/quick/steel/A-1.toml";
+    let small = [
+        "--set",
+        "specimen.count=300",
+        "--set",
+        "consolidation.sigma_v_kpa=100",
+    ];
+    let prepare = |dir: &str, set: &[&str]| -> serde_json::Value {
+        let out = t.path().join(dir);
+        let mut args = vec![
+            "prepare",
+            sc,
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--threads",
+            "1",
+        ];
+        args.extend(small);
+        args.extend(set);
+        sheardem_ok(&args);
+        serde_json::from_str(&std::fs::read_to_string(out.join("prepare.json")).unwrap()).unwrap()
+    };
+    // a target no try reaches, so that the second try (half the friction, denser) is kept
+    let two = prepare(
+        "two",
+        &[
+            "--set",
+            "consolidation.target_void_ratio=0.3",
+            "--set",
+            "consolidation.max_tries=2",
+        ],
+    );
+    assert_eq!(two["preparation_tries"].as_u64(), Some(2), "{two}");
+    let mu = two["preparation_friction"].as_f64().unwrap();
+    let first = format!("preparation.friction={mu}");
+    let one = prepare(
+        "one",
+        &["--set", &first, "--set", "consolidation.max_tries=1"],
+    );
+    assert_ne!(
+        mu,
+        load_shear(&root().join(sc), &[]).preparation.friction,
+        "the first try was kept: {two}"
+    );
+    for key in [
+        "void_ratio_consolidated",
+        "steps",
+        "expansion",
+        "coordination",
+    ] {
+        assert_eq!(two[key], one[key], "{key}: {two} vs {one}");
+    }
+    let rows = |d: &str| std::fs::read(t.path().join(d).join("consolidation.csv")).unwrap();
+    assert!(rows("two") == rows("one"), "the consolidations differ");
+}

@@ -40,17 +40,44 @@ impl Clone for Consolidated {
     }
 }
 
-/// One preparation and consolidation at preparation friction `mu_prep`.
+/// The grains grown to full size in the generation volume, every contact frictionless: what
+/// each try of the void-ratio targeting starts from, since nothing in it depends on the
+/// preparation friction the tries search (a try that misses its target costs its settling
+/// and consolidation, not another radius expansion).
+struct Expanded {
+    world: World,
+    device: Device,
+    engine: Engine,
+    stats: ExpansionStats,
+}
+
+impl Expanded {
+    fn new(st: &Stages, progress: &mut Progress) -> Result<Self> {
+        let sc = &st.sc;
+        let (mut world, mut device) = st.initial(sc.preparation.initial_radius_fraction)?;
+        let mut engine = Engine::new(st.built.broadphase, prepare::skin(sc, &st.grains));
+        engine.guard = sc.guard()?;
+        let stats = prepare::expand(st, &mut world, &mut device, &mut engine, progress)?;
+        Ok(Self {
+            world,
+            device,
+            engine,
+            stats,
+        })
+    }
+}
+
+/// One preparation and consolidation at preparation friction `mu_prep`, from the expanded
+/// packing.
 fn prepare_and_consolidate(
     st: &Stages,
+    expanded: &Expanded,
     mu_prep: f64,
     progress: &mut Progress,
 ) -> Result<Consolidated> {
-    let sc = &st.sc;
-    let (mut world, mut device) = st.initial(sc.preparation.initial_radius_fraction)?;
-    let mut engine = Engine::new(st.built.broadphase, prepare::skin(sc, &st.grains));
-    engine.guard = sc.guard()?;
-    let expansion = prepare::expand(st, &mut world, &mut device, &mut engine, progress)?;
+    let mut world = expanded.world.clone();
+    let mut device = expanded.device.clone();
+    let mut engine = expanded.engine.fork();
     prepare::settle(st, mu_prep, &mut world, &mut device, &mut engine, progress)?;
     let (rows, notes) = servo(st, &mut world, &mut device, &mut engine, progress)?;
     let void_ratio = boundary::void_ratio(&world, &device, st.solid);
@@ -61,7 +88,7 @@ fn prepare_and_consolidate(
         void_ratio,
         rows,
         notes,
-        expansion,
+        expansion: expanded.stats,
     })
 }
 
@@ -374,9 +401,10 @@ pub(crate) fn consolidate_stages(
     let mut best_mu = mu;
     let mut tries = 0;
     let mut tried: Vec<(f64, f64)> = Vec::new();
+    let expanded = Expanded::new(&st, progress)?;
     while tries < c.max_tries {
         tries += 1;
-        let r = prepare_and_consolidate(&st, mu, progress)?;
+        let r = prepare_and_consolidate(&st, &expanded, mu, progress)?;
         progress.finish_line();
         let e = r.void_ratio;
         tried.push((mu, e));

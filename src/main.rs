@@ -298,6 +298,10 @@ struct CompareArgs {
 struct DiagnoseArgs {
     #[command(flatten)]
     lab: Lab,
+    /// Effects to name at most: past the first, each next one is diagnosed on top of those
+    /// named before (added at their estimates), until the evidence stops rising.
+    #[arg(long, default_value_t = 1)]
+    effects: usize,
 }
 
 /// Arguments of `sheardem calibrate`.

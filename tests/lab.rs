@@ -137,6 +137,28 @@ fn bad_measured_files_are_refused_by_line() {
     ]);
 }
 
+/// A diagnosis names at least one effect: `--effects 0` is refused, naming the flag, before
+/// any run is made or any file written.
+#[test]
+fn diagnose_refuses_zero_effects() {
+    let t = tmp();
+    let out = t.path().join("diag");
+    expect_error(
+        &[
+            "diagnose",
+            "scenarios/quick/shear_box/lab-box.toml",
+            "--measured",
+            t.path().join("none.csv").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--effects",
+            "0",
+        ],
+        "--effects 0",
+    );
+    assert!(!out.exists(), "{} was made", out.display());
+}
+
 #[test]
 fn synth_writes_lab_channels_that_compare_reads() {
     let t = tmp();

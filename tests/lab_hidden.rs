@@ -49,7 +49,10 @@ struct Hidden {
 /// estimate, on three packings) must put the truth inside its 90 % interval, at least halve
 /// the ensemble's error and end within 1.5 x of the floor (the true model on the same
 /// packings against the same data). Measurements with nothing hidden must not be claimed by
-/// any effect. `lab_draw.rs` asks the same of packings and values drawn at random. Measurements
+/// any effect. Measurements with two effects hidden at once (the vertical compliance and the
+/// cap friction at their drawn values) must have one named by the first diagnosis, and the
+/// diagnosis of the model with it added (`stepwise`) must name the other or nothing.
+/// `lab_draw.rs` asks the same of packings and values drawn at random. Measurements
 /// of a user's effect (`examples/load_cell_crosstalk.rs`: the vertical load cell picks up
 /// the shear force, coefficient 1) must not be claimed by the built-in catalogue, and once
 /// the effect is registered diagnose must rank it first and calibrate bring the error down.
@@ -59,7 +62,7 @@ struct Hidden {
 fn hidden_effects_are_ranked_first_and_recovered() {
     use rand::{Rng, SeedableRng};
     use rayon::prelude::*;
-    use sheardem::lab::{calibrate, diagnose, probe::Study};
+    use sheardem::lab::{calibrate, diagnose, probe::Study, stepwise};
     use sheardem::protocol::progress::Progress;
     let t = tmp();
     let path = root().join("scenarios/quick/shear_box/lab-box.toml");
@@ -101,24 +104,25 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         .map(|h| (h, rng.gen_range(h.range.0..=h.range.1)))
         .collect();
     // a knob (cap friction, rolling resistance) is hidden through its scenario keys, a
-    // runtime effect through [effects]
+    // runtime effect through [effects], as a scenario file holds each
     let catalogue = sheardem::effects::builtin();
     let set = |h: &Hidden, v: f64| -> Vec<String> {
-        let info = catalogue.info(h.effect).unwrap();
-        if info.is_knob() {
-            info.overrides(&std::collections::BTreeMap::from([(
-                h.param.to_string(),
-                v,
-            )]))
-        } else if h.param.is_empty() {
-            vec![format!("effects.{}.enabled=true", h.effect)]
+        let params = if h.param.is_empty() {
+            Default::default()
         } else {
-            vec![format!("effects.{}.{}={v}", h.effect, h.param)]
-        }
+            std::collections::BTreeMap::from([(h.param.to_string(), v)])
+        };
+        catalogue
+            .info(h.effect)
+            .unwrap()
+            .scenario_overrides(&params)
     };
-    // the data sets, the last with nothing hidden
+    // the data sets, then one with nothing hidden, then two effects at once (the vertical
+    // compliance and the cap friction at their drawn values)
     let mut sets: Vec<Vec<String>> = drawn.iter().map(|(h, v)| set(h, *v)).collect();
     sets.push(Vec::new());
+    let two = [drawn[1], drawn[2]];
+    sets.push(two.iter().flat_map(|(h, v)| set(h, *v)).collect());
     let seed = load(&[]).seed + 1000;
     // and the measurements of a user's effect, the load cell's crosstalk (coefficient 1)
     let (data, crosstalk): (Vec<_>, _) = rayon::join(
@@ -202,7 +206,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     }
     // nothing hidden: nothing claimed
     let s = base
-        .with_measured(data.last().unwrap().clone(), &t.path().join("nothing"))
+        .with_measured(data[drawn.len()].clone(), &t.path().join("nothing"))
         .unwrap();
     let d = diagnose::diagnose(&s).unwrap();
     check_ensemble(&d);
@@ -212,6 +216,38 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     ));
     if d.ranking.iter().any(|r| r.explained >= 0.2) {
         failed.push("nothing hidden");
+    }
+    // two effects at once: the first diagnosis names one, the diagnosis of the model with it
+    // (at its estimate) the other
+    let both = data[drawn.len() + 1].clone();
+    let work = t.path().join("two");
+    let s = base.with_measured(both.clone(), &work).unwrap();
+    let d = diagnose::diagnose(&s).unwrap();
+    let on_top = |set: &[String], folder: &str| {
+        Study::new(
+            load(set),
+            &dir,
+            both.clone(),
+            &work.join(folder),
+            None,
+            &mut Progress::silent(),
+        )
+    };
+    let w = stepwise::go_on(&s, &d, 2, on_top).unwrap();
+    for d in &w.on_top {
+        check_ensemble(d);
+    }
+    let named: Vec<&str> = w.named.iter().map(|n| n.effect.as_str()).collect();
+    table.push(format!(
+        "two at once ({} {:.4e} and {} {:.4e}): {}",
+        two[0].0.effect, two[0].1, two[1].0.effect, two[1].1, w.verdict
+    ));
+    // on this box the second may sink into the scatter once the first is in (a cap friction
+    // of 0.25 under a compliance of 2.5e7 N/m does): each step names a hidden effect or
+    // stops, and never names one that is not there
+    let hidden = [two[0].0.effect, two[1].0.effect];
+    if named.is_empty() || named.iter().any(|n| !hidden.contains(n)) || named.len() > 2 {
+        failed.push("two at once");
     }
     // a user's own effect: with the built-in catalogue nothing may claim the data; once it
     // is registered through the same door it must come first, with a real share of the error

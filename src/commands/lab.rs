@@ -105,16 +105,32 @@ pub(crate) fn compare(args: CompareArgs) -> Result<()> {
 }
 
 pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
-    let DiagnoseArgs { lab } = args;
+    let DiagnoseArgs { lab, effects } = args;
+    if effects == 0 {
+        bail!("--effects 0: a diagnosis names at least one effect");
+    }
     let json = lab.voice.json;
     let study = study(&lab, "diagnose")?;
     let d = sheardem::lab::diagnose::diagnose(&study)?;
+    let steps = if effects > 1 {
+        let on_top = |set: &[String], folder: &str| {
+            study_on_top(&lab, set, &study.work.join(folder))
+                .map_err(|e| sheardem::error::Error::input(format!("{e:#}")))
+        };
+        Some(sheardem::lab::stepwise::go_on(&study, &d, effects, on_top)?)
+    } else {
+        None
+    };
+    let mut value = serde_json::to_value(&d)?;
+    if let Some(s) = &steps {
+        value["stepwise"] = serde_json::to_value(s)?;
+    }
     sheardem::output::write_atomic(
         &study.work.join("diagnose.json"),
-        serde_json::to_string_pretty(&d)?.as_bytes(),
+        serde_json::to_string_pretty(&value)?.as_bytes(),
     )?;
     if json {
-        println!("{}", serde_json::to_string(&d)?);
+        println!("{value}");
     } else {
         println!(
             "baseline error {:.4} (scatter between packings {:.4}); {}",
@@ -152,6 +168,9 @@ pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
                 "  on Slurm: jobs {:?}, {} tasks submitted again",
                 c.jobs, c.resubmitted_tasks
             );
+        }
+        if let Some(s) = &steps {
+            println!("  {} effects at most: {}", s.asked, s.verdict);
         }
         println!("  runs and diagnose.json in {}", study.work.display());
     }
@@ -281,31 +300,49 @@ fn start_value(
 
 /// Load a scenario and measurements and consolidate the model once.
 pub(crate) fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study> {
-    let path = &lab.model.scenario;
-    let Scenario::Shear(s) = scenario::load(path, &lab.model.set)? else {
-        bail!("{}: {what} needs a simple_shear scenario", path.display());
-    };
-    let m = sheardem::lab::measured::read(&lab.measured)?;
     let dir = lab.out.clone().unwrap_or_else(|| {
-        let mut d = default_out(path);
+        let mut d = default_out(&lab.model.scenario);
         d.set_file_name(format!(
             "{}-{what}",
             d.file_name().unwrap_or_default().to_string_lossy()
         ));
         d
     });
-    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let quiet = lab.voice.quiet || lab.voice.json;
-    let executor = super::study::executor(&lab.cluster, quiet)?;
     if lab.resume && !dir.join("checkpoints").join("consolidated.ckpt").is_file() {
         bail!(
             "--resume: {} holds no {what} to go on with (no checkpoints/consolidated.ckpt); run without --resume",
             dir.display()
         );
     }
+    study_in(lab, what, &[], dir)
+}
+
+/// The study of the scenario with effects named by a diagnosis added (`added`, as `--set`
+/// overrides after the user's), in `dir`.
+fn study_on_top(lab: &Lab, added: &[String], dir: &Path) -> Result<sheardem::lab::probe::Study> {
+    study_in(lab, "diagnose", added, dir.to_path_buf())
+}
+
+/// [`study`] with `added` overrides, in `dir`.
+fn study_in(
+    lab: &Lab,
+    what: &str,
+    added: &[String],
+    dir: PathBuf,
+) -> Result<sheardem::lab::probe::Study> {
+    let path = &lab.model.scenario;
+    let mut set = lab.model.set.clone();
+    set.extend(added.iter().cloned());
+    let Scenario::Shear(s) = scenario::load(path, &set)? else {
+        bail!("{}: {what} needs a simple_shear scenario", path.display());
+    };
+    let m = sheardem::lab::measured::read(&lab.measured)?;
+    let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+    let quiet = lab.voice.quiet || lab.voice.json;
+    let executor = super::study::executor(&lab.cluster, quiet)?;
     let source = sheardem::lab::task::StudySource {
         scenario: path.clone(),
-        set: lab.model.set.clone(),
+        set,
         measured: lab.measured.clone(),
         work: dir.clone(),
         seed: lab.seed,
@@ -333,27 +370,11 @@ pub(crate) fn write_calibrated(
         sheardem::scenario::apply_override(&mut table, o)?;
     }
     let catalogue = sheardem::effects::builtin();
-    match catalogue.info(&c.effect).filter(|i| i.is_knob()) {
-        // a knob is written as the scenario keys it sets
-        Some(info) => {
-            for o in info.overrides(&c.params) {
-                sheardem::scenario::apply_override(&mut table, &o)?;
-            }
-        }
-        None => {
-            if c.params.is_empty() {
-                sheardem::scenario::apply_override(
-                    &mut table,
-                    &format!("effects.{}.enabled=true", c.effect),
-                )?;
-            }
-            for (k, v) in &c.params {
-                sheardem::scenario::apply_override(
-                    &mut table,
-                    &format!("effects.{}.{k}={v:e}", c.effect),
-                )?;
-            }
-        }
+    let info = catalogue
+        .info(&c.effect)
+        .with_context(|| format!("unknown effect `{}`", c.effect))?;
+    for o in info.scenario_overrides(&c.params) {
+        sheardem::scenario::apply_override(&mut table, &o)?;
     }
     let tst = table
         .get("specimen")

@@ -172,6 +172,22 @@ impl EffectInfo {
             .collect()
     }
 
+    /// The effect at `params` as `--set` overrides of a scenario, the way a scenario file
+    /// holds it: a knob as its keys, a runtime effect as its `[effects]` table (a switch as
+    /// `enabled = true`).
+    pub fn scenario_overrides(&self, params: &BTreeMap<String, f64>) -> Vec<String> {
+        if self.is_knob() {
+            return self.overrides(params);
+        }
+        if params.is_empty() {
+            return vec![format!("effects.{}.enabled=true", self.name)];
+        }
+        params
+            .iter()
+            .map(|(k, v)| format!("effects.{}.{k}={v:e}", self.name))
+            .collect()
+    }
+
     /// The knob's keys at `params` as a sentence for a scenario file
     /// (`device.cap_friction = 0.4`, `remove contact.restitution`).
     pub fn in_words(&self, params: &BTreeMap<String, f64>) -> String {

@@ -60,6 +60,10 @@ const SCATTER_SEEDS: [u64; 2] = [PACKING_STRIDE, 2 * PACKING_STRIDE];
 const REPLACEMENT_STRIDE: u64 = 104_729;
 const REPLACEMENTS: u64 = 3;
 
+/// The share of the baseline error the first candidate must remove for the diagnosis to
+/// name it as missing; below it, the verdict describes the unexplained misfit instead.
+pub const CLAIM_SHARE: f64 = 0.3;
+
 /// How many of the best parametric candidates get one more run at their estimate.
 const REFINED: usize = 3;
 
@@ -251,73 +255,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     let (mut by_effect, not_applicable) = by_effect(probes);
     let e0 = base.error;
     reach_out(study, &candidates, e0, &mut by_effect, &mut failed);
-    let (own, extra) = own_values(&candidates, &by_effect, e0);
-    // the parabola through the baseline and the probes estimates each parameter
-    let estimate_of = |info: &EffectInfo, runs: &[ProbeRun]| {
-        let p = &info.params[0];
-        let x0 = own[info.name];
-        let mut pts: Vec<(f64, f64)> = vec![(x0, e0)];
-        pts.extend(
-            runs.iter()
-                .map(|r| (r.0[p.name], r.1.error))
-                .filter(|r| r.0 != x0),
-        );
-        let lo = p.default.unwrap_or(p.min).max(p.min);
-        let far = pts.iter().map(|q| q.0).fold(p.probe, f64::max);
-        parabola_through(&pts, lo, p.max.min(4.0 * far))
-    };
-    let mut parabola = BTreeMap::new();
-    for info in &candidates {
-        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
-            if !extra
-                .iter()
-                .any(|j| matches!(j, StudyRun::Probe { effect, .. } if effect == info.name))
-            {
-                parabola.insert(info.name, (p.name, estimate_of(info, runs)));
-            }
-        }
-    }
-    // the best few parametric candidates run once more at their estimate, beside the extra
-    // probes
-    let best_error =
-        |runs: &[ProbeRun]| runs.iter().map(|r| r.1.error).fold(f64::INFINITY, f64::min);
-    let mut order: Vec<&str> = parabola
-        .iter()
-        .filter(|(name, (k, x))| {
-            by_effect[**name]
-                .iter()
-                .all(|r| (r.0[*k] - x).abs() > 1e-9 * x.abs().max(1e-300))
-        })
-        .map(|(name, _)| *name)
-        .collect();
-    order.sort_by(|a, b| best_error(&by_effect[*a]).total_cmp(&best_error(&by_effect[*b])));
-    let mut second: Vec<StudyRun> = order
-        .iter()
-        .take(REFINED)
-        .map(|name| {
-            let (k, x) = parabola[name];
-            let mut m = BTreeMap::new();
-            m.insert(k.to_string(), x);
-            probe(name, m, format!("{name}-estimate"))
-        })
-        .collect();
-    second.extend(extra);
-    probe_more(study, &second, &mut by_effect, &mut failed);
-    // the effects probed once more run at their estimate too
-    let mut third = Vec::new();
-    for info in &candidates {
-        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
-            if !parabola.contains_key(info.name) {
-                let x = estimate_of(info, runs);
-                parabola.insert(info.name, (p.name, x));
-                if runs.iter().all(|r| r.0[p.name] != x) && x != own[info.name] {
-                    let m = BTreeMap::from([(p.name.to_string(), x)]);
-                    third.push(probe(info.name, m, format!("{}-estimate", info.name)));
-                }
-            }
-        }
-    }
-    probe_more(study, &third, &mut by_effect, &mut failed);
+    let parabola = estimates(study, &candidates, e0, &mut by_effect, &mut failed);
     let mut ranking = rank(
         &candidates,
         &not_applicable,
@@ -354,6 +292,87 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         reused_runs: study.reused(),
         cluster: study.cluster_log(),
     })
+}
+
+/// Each parametric candidate's estimate, from the parabola through the baseline and its
+/// probes: the best few, and those that needed one more probe, run once more at it (their
+/// runs join `by_effect`), so that they are ranked at their own best value rather than at
+/// the catalogue's probe values.
+fn estimates<'a>(
+    study: &Study,
+    candidates: &'a [EffectInfo],
+    e0: f64,
+    by_effect: &mut BTreeMap<String, Vec<ProbeRun>>,
+    failed: &mut Vec<FailedRun>,
+) -> BTreeMap<&'a str, (&'a str, f64)> {
+    let (own, extra) = own_values(candidates, by_effect, e0);
+    // the parabola through the baseline and the probes estimates each parameter
+    let estimate_of = |info: &EffectInfo, runs: &[ProbeRun]| {
+        let p = &info.params[0];
+        let x0 = own[info.name];
+        let mut pts: Vec<(f64, f64)> = vec![(x0, e0)];
+        pts.extend(
+            runs.iter()
+                .map(|r| (r.0[p.name], r.1.error))
+                .filter(|r| r.0 != x0),
+        );
+        let lo = p.default.unwrap_or(p.min).max(p.min);
+        let far = pts.iter().map(|q| q.0).fold(p.probe, f64::max);
+        parabola_through(&pts, lo, p.max.min(4.0 * far))
+    };
+    let mut parabola = BTreeMap::new();
+    for info in candidates {
+        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
+            if !extra
+                .iter()
+                .any(|j| matches!(j, StudyRun::Probe { effect, .. } if effect == info.name))
+            {
+                parabola.insert(info.name, (p.name, estimate_of(info, runs)));
+            }
+        }
+    }
+    // the best few parametric candidates run once more at their estimate, beside the extra
+    // probes
+    let best_error =
+        |runs: &[ProbeRun]| runs.iter().map(|r| r.1.error).fold(f64::INFINITY, f64::min);
+    let mut order: Vec<&str> = parabola
+        .iter()
+        .filter(|(name, (k, x))| {
+            by_effect[**name]
+                .iter()
+                .all(|r| (r.0[*k] - x).abs() > 1e-9 * x.abs().max(1e-300))
+        })
+        .map(|(name, _)| *name)
+        .collect();
+    order.sort_by(|a, b| best_error(&by_effect[*a]).total_cmp(&best_error(&by_effect[*b])));
+    let mut second: Vec<StudyRun> = order
+        .iter()
+        .take(REFINED)
+        .map(|name| {
+            let (k, x) = parabola[name];
+            let mut m = BTreeMap::new();
+            m.insert(k.to_string(), x);
+            probe(name, m, format!("{name}-estimate"))
+        })
+        .collect();
+    second.extend(extra);
+    probe_more(study, &second, by_effect, failed);
+    // the effects probed once more run at their estimate too
+    let mut third = Vec::new();
+    for info in candidates {
+        if let (Some(p), Some(runs)) = (info.params.first(), by_effect.get(info.name)) {
+            if !parabola.contains_key(info.name) {
+                let x = estimate_of(info, runs);
+                parabola.insert(info.name, (p.name, x));
+                if runs.iter().all(|r| r.0[p.name] != x) && x != own[info.name] {
+                    let m = BTreeMap::from([(p.name.to_string(), x)]);
+                    third.push(probe(info.name, m, format!("{}-estimate", info.name)));
+                }
+            }
+        }
+    }
+    probe_more(study, &third, by_effect, failed);
+    parabola
 }
 
 /// The quasi-static warnings of the run in `dir` (its summary.json): the unbalanced-force
@@ -477,7 +496,7 @@ fn verdict(
 ) -> (Vec<String>, String) {
     let e0 = base.error;
     let top = ranking.first().map_or(0.0, |r| r.explained);
-    let unexplained: Vec<String> = if top < 0.3 {
+    let unexplained: Vec<String> = if top < CLAIM_SHARE {
         base.comparison
             .fails_at
             .iter()
@@ -490,7 +509,7 @@ fn verdict(
         _ if e0 <= scatter => format!(
             "the model as it is matches the measurements within the scatter between packings (error {e0:.3}, scatter {scatter:.3}): no effect is needed"
         ),
-        Some(r) if r.explained >= 0.3 => {
+        Some(r) if r.explained >= CLAIM_SHARE => {
             let rivals: Vec<&str> = ensemble
                 .undecided
                 .iter()

@@ -8,6 +8,7 @@
 //!   packing or another (`specimens` keeps each packing's consolidated specimen);
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
 //!   packings ([`ensemble`]; [`spread`]: the data against the ensemble's spread);
+//! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first;
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
 //!   (`student`: the t quantiles behind it and the ensemble's paired test);
@@ -30,6 +31,7 @@ mod search;
 pub mod slurm;
 mod specimens;
 pub mod spread;
+pub mod stepwise;
 mod student;
 pub mod sweep;
 pub mod synth;

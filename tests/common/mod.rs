@@ -183,7 +183,17 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
         d.ranking
     );
     if k >= 3 && !judged.is_empty() {
-        let l: Vec<f64> = judged.iter().map(|r| r.log_density.unwrap()).collect();
+        let l: Vec<f64> = judged
+            .iter()
+            .map(|r| {
+                r.log_density.unwrap_or_else(|| {
+                    panic!(
+                        "{} judged on {k} packings with no log density: {e:?}",
+                        r.effect
+                    )
+                })
+            })
+            .collect();
         assert!(
             l.windows(2).all(|w| w[0] >= w[1]),
             "judged not by log density: {l:?}"

@@ -14,7 +14,8 @@ pub use super::parabola::parabola_through;
 use super::probe::{ClusterLog, Scored, Study, StudyRun, PACKING_STRIDE};
 use super::ranking::{rank, ProbeRun};
 pub use super::ranking::{FailedRun, Ranked};
-use super::spread;
+use super::verdict::verdict;
+pub use super::verdict::CLAIM_SHARE;
 use crate::effects::EffectInfo;
 use crate::error::{Context, Result};
 use serde::Serialize;
@@ -59,10 +60,6 @@ const SCATTER_SEEDS: [u64; 2] = [PACKING_STRIDE, 2 * PACKING_STRIDE];
 /// multiples of this), at most [`REPLACEMENTS`] of them.
 const REPLACEMENT_STRIDE: u64 = 104_729;
 const REPLACEMENTS: u64 = 3;
-
-/// The share of the baseline error the first candidate must remove for the diagnosis to
-/// name it as missing; below it, the verdict describes the unexplained misfit instead.
-pub const CLAIM_SHARE: f64 = 0.3;
 
 /// How many of the best parametric candidates get one more run at their estimate.
 const REFINED: usize = 3;
@@ -483,123 +480,4 @@ fn own_values<'a>(
         }
     }
     (own, extra)
-}
-
-/// Where the baseline fails when nothing explains it well, and the verdict in words: the
-/// pair the ensemble cannot tell apart named together, and data that no candidate comes near
-/// on the ensemble (see [`outside`]) said to lie outside every candidate's spread.
-fn verdict(
-    ranking: &[Ranked],
-    base: &Scored,
-    scatter: f64,
-    ensemble: &Judged,
-) -> (Vec<String>, String) {
-    let e0 = base.error;
-    let top = ranking.first().map_or(0.0, |r| r.explained);
-    let unexplained: Vec<String> = if top < CLAIM_SHARE {
-        base.comparison
-            .fails_at
-            .iter()
-            .map(|f| f.note.clone())
-            .collect()
-    } else {
-        Vec::new()
-    };
-    let verdict = match ranking.first() {
-        _ if e0 <= scatter => format!(
-            "the model as it is matches the measurements within the scatter between packings (error {e0:.3}, scatter {scatter:.3}): no effect is needed"
-        ),
-        Some(r) if r.explained >= CLAIM_SHARE => {
-            let rivals: Vec<&str> = ensemble
-                .undecided
-                .iter()
-                .filter(|p| p[0] == r.effect)
-                .map(|p| p[1].as_str())
-                .collect();
-            let mut v = if rivals.is_empty() {
-                format!(
-                    "most likely missing: {} (removes {:.0} % of the error)",
-                    r.effect,
-                    100.0 * r.explained
-                )
-            } else {
-                format!(
-                    "most likely missing: {} (removes {:.0} % of the error), but the {} packings cannot tell it apart from {}",
-                    r.effect,
-                    100.0 * r.explained,
-                    ensemble.packings.len(),
-                    rivals.join(" or ")
-                )
-            };
-            if let Some(why) = outside(r, scatter) {
-                v.push_str(&format!(
-                    "; even so the data lie outside every candidate's spread ({why})"
-                ));
-            }
-            v
-        }
-        Some(r) => format!(
-            "no effect in the catalogue explains the error well (best: {}, {:.0} %){}; the unexplained misfit: {}",
-            r.effect,
-            100.0 * r.explained,
-            match outside(r, scatter) {
-                Some(why) => format!(": the data lie outside every candidate's spread (the best: {why})"),
-                None => String::new(),
-            },
-            if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") }
-        ),
-        None => "every catalogue effect is already in the scenario".into(),
-    };
-    (unexplained, verdict)
-}
-
-/// Why the data lie outside the best candidate's spread, when they do: the measurements
-/// more than [`spread::OUTSIDE`] spreads of its ensemble from its mean response
-/// (`spread::misfit`), or, where the ensemble gave no spread, its mean error on the packings
-/// at least twice the scatter between packings.
-fn outside(r: &Ranked, scatter: f64) -> Option<String> {
-    let e = &r.ensemble_errors;
-    let m = e.iter().sum::<f64>() / e.len().max(1) as f64;
-    match r.spread_misfit {
-        Some(z) => (z > spread::OUTSIDE).then(|| {
-            format!(
-                "{z:.1} of its ensemble's spreads from its mean response, its mean error on the packings {m:.3}"
-            )
-        }),
-        None => (!e.is_empty() && m >= 2.0 * scatter).then(|| {
-            format!("its mean error on the packings {m:.3}, the scatter between packings {scatter:.3}")
-        }),
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::{outside, Ranked};
-
-    fn judged(errors: Vec<f64>, spread_misfit: Option<f64>) -> Ranked {
-        Ranked {
-            effect: "e".into(),
-            explained: 0.5,
-            estimate: Default::default(),
-            why: String::new(),
-            error: 0.1,
-            ensemble_errors: errors,
-            spread_misfit,
-            log_density: None,
-        }
-    }
-
-    #[test]
-    fn the_data_lie_outside_a_spread_only_past_three_of_them() {
-        let scatter = 0.1;
-        // the spread decides where there is one, whatever the mean error says
-        assert!(outside(&judged(vec![0.5, 0.5, 0.5], Some(2.9)), scatter).is_none());
-        let why = outside(&judged(vec![0.05, 0.05, 0.05], Some(3.2)), scatter).unwrap();
-        assert!(why.contains("3.2 of its ensemble's spreads"), "{why}");
-        // without a spread: twice the scatter in mean error
-        assert!(outside(&judged(vec![0.19, 0.19], None), scatter).is_none());
-        assert!(outside(&judged(vec![0.21, 0.21], None), scatter).is_some());
-        // nothing judged on the ensemble: nothing said
-        assert!(outside(&judged(Vec::new(), None), scatter).is_none());
-    }
 }

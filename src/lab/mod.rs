@@ -36,3 +36,4 @@ mod student;
 pub mod sweep;
 pub mod synth;
 pub mod task;
+mod verdict;

@@ -74,6 +74,11 @@ pub fn go_on(
     loop {
         let d = steps.last().unwrap_or(first);
         let Some(r) = claimed(d) else { break };
+        // a knob lives in the scenario's keys, not its [effects], so the next step probes it
+        // again: naming it twice revises its estimate and names nothing new
+        if named.iter().any(|n| n.effect == r.effect) {
+            break;
+        }
         let info = study
             .catalogue
             .info(&r.effect)
@@ -141,6 +146,12 @@ fn in_words(named: &[Named], steps: &[Diagnosis], asked: usize) -> String {
         format!("{asked} effects asked for")
     } else {
         match steps.last() {
+            Some(d) if claimed(d).is_some_and(|r| named.iter().any(|n| n.effect == r.effect)) => {
+                format!(
+                    "on top of them, the diagnosis names {} again (a revised estimate, not another effect)",
+                    claimed(d).map_or("", |r| r.effect.as_str())
+                )
+            }
             Some(d) if named.len() == 1 => format!("on top of it, {}", d.verdict),
             Some(d) => format!("on top of them, {}", d.verdict),
             None => "nothing more".into(),
@@ -151,7 +162,7 @@ fn in_words(named: &[Named], steps: &[Diagnosis], asked: usize) -> String {
 
 #[cfg(test)]
 mod tests {
-    use super::claimed;
+    use super::{claimed, in_words, Named};
     use crate::lab::diagnose::Diagnosis;
     use crate::lab::ensemble::Judged;
     use crate::lab::ranking::Ranked;
@@ -197,5 +208,23 @@ mod tests {
         assert!(claimed(&diagnosis(0.3, 0.1, 0.5, [Some(2.0), Some(1.5)])).is_none());
         // no density (fewer than three packings): the share decides
         assert!(claimed(&diagnosis(0.3, 0.1, 0.5, [None, None])).is_some());
+    }
+
+    #[test]
+    fn a_knob_named_again_is_said_to_be_revised_not_added() {
+        let first = Named {
+            effect: "e".into(),
+            estimate: Default::default(),
+            overrides: Vec::new(),
+            explained: 0.5,
+            log_density: [Some(1.0), Some(2.0)],
+        };
+        let again = diagnosis(0.3, 0.1, 0.5, [Some(2.0), Some(2.5)]);
+        let v = in_words(&[first], &[again], 2);
+        assert!(v.contains("names e again"), "{v}");
+        assert!(
+            v.starts_with("missing: e (removes 50 % of the error"),
+            "{v}"
+        );
     }
 }

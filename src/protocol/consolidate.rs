@@ -40,9 +40,9 @@ impl Clone for Consolidated {
     }
 }
 
-/// The grains grown to full size in the generation volume, every contact frictionless: what
-/// each try of the void-ratio targeting starts from, since nothing in it depends on the
-/// preparation friction the tries search (a try that misses its target costs its settling
+/// The grains grown to full size in the generation volume, with no grain friction (the
+/// parts' is the device's, where a twin keeps it): what each try of the void-ratio targeting
+/// starts from, since nothing in it depends on the preparation friction the tries search (a try that misses its target costs its settling
 /// and consolidation, not another radius expansion).
 struct Expanded {
     world: World,

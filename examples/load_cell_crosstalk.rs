@@ -122,6 +122,7 @@ pub fn synthesize(scenario_path: &Path, lab: &Path, truth: f64, noise: f64) -> R
             seed,
             noise,
             points: 200,
+            k: false,
         },
         lab,
         Progress::silent(),

@@ -272,6 +272,10 @@ struct SynthArgs {
     /// Logged points over the test.
     #[arg(long, default_value_t = 300)]
     points: usize,
+    /// Log the lateral stress ratio K (column `k`, with the same relative noise) beside the
+    /// stresses, as a device with lateral load cells or instrumented rings records it.
+    #[arg(long)]
+    log_k: bool,
     /// Overwrite existing files.
     #[arg(long)]
     force: bool,
@@ -282,7 +286,7 @@ struct SynthArgs {
 /// Arguments of `sheardem compare`.
 #[derive(Args)]
 struct CompareArgs {
-    /// Measured-data CSV (gamma_pct,tau_kpa,sigma_v_kpa[,time_s,cycle,ru]).
+    /// Measured-data CSV (gamma_pct,tau_kpa,sigma_v_kpa[,time_s,cycle,ru,k]).
     #[arg(long)]
     measured: PathBuf,
     /// A run directory (its shear.csv) or a CSV with the same columns.

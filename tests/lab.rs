@@ -159,6 +159,79 @@ fn diagnose_refuses_zero_effects() {
     assert!(!out.exists(), "{} was made", out.display());
 }
 
+/// The model with an effect that acts only in shear added (the next step of a diagnosis of
+/// several effects) shears the base study's consolidated specimens, none prepared again,
+/// keeps copies in its own folder, and scores what a study of it prepared from nothing
+/// scores; with a knob over a key that acts before shear it is prepared anew.
+#[test]
+fn a_study_on_top_of_an_effect_in_shear_shares_the_consolidated_specimens() {
+    use sheardem::lab::probe::{Study, StudyRun};
+    use sheardem::protocol::progress::Progress;
+    use std::sync::Arc;
+    let t = tmp();
+    let path = root().join("scenarios/quick/shear_box/steel-box.toml");
+    let dir = path.parent().unwrap();
+    let load = |extra: &[&str]| {
+        let mut set = vec!["shear.target_strain_pct=0.2".to_string()];
+        set.extend(extra.iter().map(|s| s.to_string()));
+        load_shear(&path, &set)
+    };
+    let m = measured(&curve(|_| 1.0, 1.0));
+    let study = |extra: &[&str], folder: &str| {
+        Study::new(
+            load(extra),
+            dir,
+            m.clone(),
+            &t.path().join(folder),
+            None,
+            &mut Progress::silent(),
+        )
+        .unwrap()
+    };
+    let base = study(&[], "base");
+    let with = ["effects.vertical_compliance.stiffness_n_m=1e7"];
+    let top = base
+        .on_top(load(&with), &t.path().join("top"), &mut Progress::silent())
+        .unwrap();
+    assert!(Arc::ptr_eq(&base.specimen, &top.specimen));
+    let other = base.ensemble_seeds(2)[1];
+    let runs = [
+        StudyRun::AsIs {
+            tag: "as-is".into(),
+        },
+        StudyRun::Packing { seed: other },
+    ];
+    let on_top: Vec<f64> = runs
+        .iter()
+        .map(|r| top.score_run(r).unwrap().error)
+        .collect();
+    for f in [
+        "consolidated.ckpt".to_string(),
+        format!("consolidated-{other}.ckpt"),
+    ] {
+        assert!(t.path().join("top/checkpoints").join(&f).is_file(), "{f}");
+    }
+    let fresh = study(&with, "fresh");
+    let anew: Vec<f64> = runs
+        .iter()
+        .map(|r| fresh.score_run(r).unwrap().error)
+        .collect();
+    assert_eq!(
+        on_top.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
+        anew.iter().map(|e| e.to_bits()).collect::<Vec<_>>(),
+        "on top {on_top:?}, prepared anew {anew:?}"
+    );
+    assert!(on_top[0] > 0.0 && on_top[0].is_finite());
+    let knob = base
+        .on_top(
+            load(&["device.cap_friction=0.2"]),
+            &t.path().join("knob"),
+            &mut Progress::silent(),
+        )
+        .unwrap();
+    assert!(!Arc::ptr_eq(&base.specimen, &knob.specimen));
+}
+
 #[test]
 fn synth_writes_lab_channels_that_compare_reads() {
     let t = tmp();
@@ -208,6 +281,51 @@ fn synth_writes_lab_channels_that_compare_reads() {
         .iter()
         .all(|f| f.get("rel_error").is_some()));
     assert!(v["fails_at"].is_array());
+    assert!(v["channels"].get("k").is_none(), "no K in the measurements");
+    // asked for K, the logger adds its column and leaves the stresses as they were; compare
+    // then averages over four channels, the three as before and K
+    let lab_k = t.path().join("lab-k.csv");
+    sheardem_ok(&[
+        "synth",
+        "scenarios/quick/shear_box/steel-box.toml",
+        "--out",
+        lab_k.to_str().unwrap(),
+        "--noise",
+        "0.02",
+        "--points",
+        "120",
+        "--log-k",
+        "--quiet",
+    ]);
+    let with_k = read_csv(&lab_k);
+    for (a, b) in rows.iter().zip(&with_k) {
+        assert_eq!(a["tau_kpa"], b["tau_kpa"]);
+        assert_eq!(a["sigma_v_kpa"], b["sigma_v_kpa"]);
+        let k: f64 = b["k"].parse().unwrap();
+        // sigma'_r over a sigma'_v that this box's liquefaction brings near zero
+        assert!(k > 0.0 && k.is_finite(), "K {k}");
+    }
+    let json = sheardem_ok(&[
+        "compare",
+        "--measured",
+        lab_k.to_str().unwrap(),
+        "--simulated",
+        t.path().join("model").to_str().unwrap(),
+        "--json",
+    ]);
+    let w: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let ch = |v: &serde_json::Value, c: &str| v["channels"][c].as_f64().unwrap();
+    for c in ["tau", "sigma_v", "ru"] {
+        assert_eq!(ch(&v, c), ch(&w, c), "{c} compared as before");
+    }
+    let ek = ch(&w, "k");
+    assert!(ek > 0.0 && ek.is_finite(), "K's error {ek}");
+    let four = (ch(&v, "tau") + ch(&v, "sigma_v") + ch(&v, "ru") + ek) / 4.0;
+    let e4 = w["error"].as_f64().unwrap();
+    assert!(
+        (e4 - four).abs() < 1e-12 * four,
+        "error {e4}, mean of four {four}"
+    );
 }
 
 /// The "laboratory" had rough box walls that the model lacks: calibrate, started where the
@@ -361,7 +479,10 @@ fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() 
         .any(|r| r["why"].as_str().unwrap().contains("explains little")));
     assert!(out.join("diagnose.json").exists());
 
-    let cal = t.path().join("cal");
+    // calibrate into the diagnosis' directory, as the README's loop does: it makes only the
+    // runs the diagnosis did not (the scenario as it is on the model's packing is the
+    // diagnosis' baseline, so no `calibrate-before` of its own)
+    let cal = out.clone();
     let json = sheardem_ok(&[
         "calibrate",
         sc,
@@ -375,6 +496,10 @@ fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() 
         "--quiet",
     ]);
     let c: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert!(
+        !cal.join("calibrate-before").exists(),
+        "the diagnosis' baseline was run again"
+    );
     // the model's packing is the first of calibrate's ensemble and diagnose's baseline
     let (before, after) = (
         c["model_error_before"].as_f64().unwrap(),

@@ -21,6 +21,7 @@ fn lab_data(
         seed,
         noise: 0.015,
         points: 200,
+        k: false,
     };
     synth::synthesize(
         scenario,
@@ -45,10 +46,12 @@ struct Hidden {
 /// The bar for several catalogued effects at once, on the small dense lab box: for
 /// each, measurements from another packing (seed + 1000) with 1.5 % noise and the effect
 /// hidden at a value drawn by a seeded generator; diagnose must rank it first (or name it
-/// beside the first in a pair its ensemble cannot tell apart), calibrate (from diagnose's
-/// estimate, on three packings) must put the truth inside its 90 % interval, at least halve
-/// the ensemble's error and end within 1.5 x of the floor (the true model on the same
-/// packings against the same data). Measurements with nothing hidden must not be claimed by
+/// beside the first in a pair its ensemble cannot tell apart). For the effects that act in
+/// shear only, calibrate (from diagnose's estimate, on three packings) must put the truth
+/// inside its 90 % interval, at least halve the ensemble's error and end within 1.5 x of
+/// the floor (the true model on the same packings against the same data); the knobs, whose
+/// every calibration point prepares three packings anew, are calibrated by the random draws
+/// of `lab_draw.rs`, which ask the same of them. Measurements with nothing hidden must not be claimed by
 /// any effect. Measurements with two effects hidden at once (the vertical compliance and the
 /// cap friction at their drawn values) must have one named by the first diagnosis, and the
 /// diagnosis of the model with it added (`stepwise`) must name the other or nothing.
@@ -62,7 +65,7 @@ struct Hidden {
 fn hidden_effects_are_ranked_first_and_recovered() {
     use rand::{Rng, SeedableRng};
     use rayon::prelude::*;
-    use sheardem::lab::{calibrate, diagnose, probe::Study, stepwise};
+    use sheardem::lab::{calibrate, diagnose, stepwise};
     use sheardem::protocol::progress::Progress;
     let t = tmp();
     let path = root().join("scenarios/quick/shear_box/lab-box.toml");
@@ -134,15 +137,8 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         },
         || load_cell_crosstalk::synthesize(&path, &t.path().join("lab-crosstalk.csv"), 1.0, 0.015),
     );
-    let base = Study::new(
-        load(&[]),
-        &dir,
-        data[0].clone(),
-        &t.path().join("study"),
-        None,
-        &mut Progress::silent(),
-    )
-    .unwrap();
+    // the lab box's probes and packings, shared with the random draws
+    let base = lab_box_study();
     let mut table = vec![
         "effect | truth | rank | explained | estimate | fitted [interval] | ensemble error before -> after | floor"
             .to_string(),
@@ -150,13 +146,37 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let mut failed = Vec::new();
     for (i, (h, truth)) in drawn.iter().enumerate() {
         let s = base
-            .with_measured(data[i].clone(), &t.path().join(h.effect))
+            .with_measured(
+                data[i].clone(),
+                &base.work.join(format!("hidden-{}", h.effect)),
+            )
             .unwrap();
         let d = diagnose::diagnose(&s).unwrap();
         check_ensemble(&d);
         let rank = 1 + d.ranking.iter().position(|r| r.effect == h.effect).unwrap();
         let me = &d.ranking[rank - 1];
         let estimate = me.estimate.get(h.param).copied();
+        // first, or named beside the first in a pair the ensemble cannot tell apart
+        let named = rank == 1
+            || d.ensemble
+                .undecided
+                .iter()
+                .any(|p| p[0] == d.ranking[0].effect && p[1] == h.effect);
+        if catalogue.info(h.effect).unwrap().is_knob() {
+            // every point of a knob's calibration prepares its packings anew: the random
+            // draws (lab_draw.rs) calibrate the knobs; here they are ranked
+            table.push(format!(
+                "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | (calibrated in the draws)",
+                h.effect,
+                d.ranking[0].effect,
+                me.explained,
+                estimate.unwrap_or(f64::NAN),
+            ));
+            if !named {
+                failed.push(h.effect);
+            }
+            continue;
+        }
         let c = calibrate::calibrate(&s, h.effect, estimate, 6, |_| {}).unwrap();
         let fitted = c.params.get(h.param).copied().unwrap_or(f64::NAN);
         let params = if h.param.is_empty() {
@@ -188,12 +208,6 @@ fn hidden_effects_are_ranked_first_and_recovered() {
             c.error_before,
             c.error_after
         ));
-        // first, or named beside the first in a pair the ensemble cannot tell apart
-        let named = rank == 1
-            || d.ensemble
-                .undecided
-                .iter()
-                .any(|p| p[0] == d.ranking[0].effect && p[1] == h.effect);
         // the bar: named, the truth inside the interval, the ensemble's error within
         // 1.5 x of the true model's on the same packings (and at least halved)
         if !named
@@ -206,7 +220,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     }
     // nothing hidden: nothing claimed
     let s = base
-        .with_measured(data[drawn.len()].clone(), &t.path().join("nothing"))
+        .with_measured(data[drawn.len()].clone(), &base.work.join("hidden-nothing"))
         .unwrap();
     let d = diagnose::diagnose(&s).unwrap();
     check_ensemble(&d);
@@ -220,18 +234,13 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     // two effects at once: the first diagnosis names one, the diagnosis of the model with it
     // (at its estimate) the other
     let both = data[drawn.len() + 1].clone();
-    let work = t.path().join("two");
+    let work = base.work.join("hidden-two");
     let s = base.with_measured(both.clone(), &work).unwrap();
     let d = diagnose::diagnose(&s).unwrap();
+    // the compliance acts only in shear: the model with it shears the same consolidated
+    // specimens, as the command's steps do
     let on_top = |set: &[String], folder: &str| {
-        Study::new(
-            load(set),
-            &dir,
-            both.clone(),
-            &work.join(folder),
-            None,
-            &mut Progress::silent(),
-        )
+        s.on_top(load(set), &work.join(folder), &mut Progress::silent())
     };
     let w = stepwise::go_on(&s, &d, 2, on_top).unwrap();
     for d in &w.on_top {
@@ -254,7 +263,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     // (on this box it reaches the packing scatter beside friction_schedule, and its lower
     // error ranks it first), and calibrate must bring the error down
     let s = base
-        .with_measured(crosstalk.unwrap(), &t.path().join("crosstalk"))
+        .with_measured(crosstalk.unwrap(), &base.work.join("hidden-crosstalk"))
         .unwrap();
     let w = load_cell_crosstalk::walk_study(s).unwrap();
     let (top, found, c) = (

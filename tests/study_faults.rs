@@ -1,6 +1,7 @@
 //! A study survives a run that fails: diagnose replaces a scatter packing that cannot be
 //! prepared by another seed and says so, calibrate leaves a failed run out of its search, and
-//! a study run again into the same output directory reuses the runs that finished.
+//! a study run again into the same output directory reuses the runs that finished, under
+//! whatever name it asks for them.
 use crate::common::*;
 use sheardem::effects::{Catalogue, Effect, EffectInfo, Param};
 use sheardem::lab::measured::{parse, Measured, Metadata};
@@ -100,6 +101,17 @@ fn diagnose_replaces_a_packing_that_fails_and_reuses_finished_runs() {
     assert_eq!(again.baseline_error.to_bits(), d.baseline_error.to_bits());
     assert_eq!(again.scatter.to_bits(), d.scatter.to_bits());
     assert_eq!(again.failed_runs.len(), 2);
+    // a run asked for under another name in the same directory (calibrate's
+    // `calibrate-before` is diagnose's `baseline`) is taken from the folder that holds it
+    let third = study();
+    let before = third
+        .score_run(&sheardem::lab::probe::StudyRun::AsIs {
+            tag: "calibrate-before".into(),
+        })
+        .unwrap();
+    assert_eq!(third.reused(), 1);
+    assert!(!work.join("calibrate-before").exists());
+    assert_eq!(before.error.to_bits(), d.baseline_error.to_bits());
 }
 
 /// A user's effect that refuses parameters above 0.5, as an effect may refuse a value its

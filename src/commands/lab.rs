@@ -15,6 +15,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
         seed,
         noise,
         points,
+        log_k,
         force,
         voice: Voice { json, quiet },
     } = args;
@@ -34,6 +35,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
             seed,
             noise,
             points,
+            k: log_k,
         },
         &out,
         sheardem::protocol::progress::Progress::new(quiet || json),
@@ -83,8 +85,10 @@ pub(crate) fn compare(args: CompareArgs) -> Result<()> {
         println!("{}", serde_json::to_string(&c)?);
     } else {
         println!(
-            "error {:.4} (tau {:.4}, sigma_v {:.4}, ru {:.4}) over {} samples",
-            c.error, c.channels.tau, c.channels.sigma_v, c.channels.ru, c.samples_compared
+            "error {:.4} ({}) over {} samples",
+            c.error,
+            c.channels.listed(),
+            c.samples_compared
         );
         for f in &c.features {
             let v = |x: Option<f64>| x.map_or("-".to_string(), |x| format!("{x:.4}"));
@@ -114,7 +118,7 @@ pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
     let d = sheardem::lab::diagnose::diagnose(&study)?;
     let steps = if effects > 1 {
         let on_top = |set: &[String], folder: &str| {
-            study_on_top(&lab, set, &study.work.join(folder))
+            study_on_top(&lab, &study, set, &study.work.join(folder))
                 .map_err(|e| sheardem::error::Error::input(format!("{e:#}")))
         };
         Some(sheardem::lab::stepwise::go_on(&study, &d, effects, on_top)?)
@@ -314,25 +318,34 @@ pub(crate) fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study
             dir.display()
         );
     }
-    study_in(lab, what, &[], dir)
+    study_in(lab, what, None, dir)
 }
 
 /// The study of the scenario with effects named by a diagnosis added (`added`, as `--set`
-/// overrides after the user's), in `dir`.
-fn study_on_top(lab: &Lab, added: &[String], dir: &Path) -> Result<sheardem::lab::probe::Study> {
-    study_in(lab, "diagnose", added, dir.to_path_buf())
+/// overrides after the user's), in `dir`: on `base`'s consolidated specimens where the
+/// effects act only during shear.
+fn study_on_top(
+    lab: &Lab,
+    base: &sheardem::lab::probe::Study,
+    added: &[String],
+    dir: &Path,
+) -> Result<sheardem::lab::probe::Study> {
+    study_in(lab, "diagnose", Some((base, added)), dir.to_path_buf())
 }
 
-/// [`study`] with `added` overrides, in `dir`.
+/// [`study`] in `dir`, or given `on_top`, the study of the scenario with overrides added on
+/// top of a base study.
 fn study_in(
     lab: &Lab,
     what: &str,
-    added: &[String],
+    on_top: Option<(&sheardem::lab::probe::Study, &[String])>,
     dir: PathBuf,
 ) -> Result<sheardem::lab::probe::Study> {
     let path = &lab.model.scenario;
     let mut set = lab.model.set.clone();
-    set.extend(added.iter().cloned());
+    if let Some((_, added)) = on_top {
+        set.extend(added.iter().cloned());
+    }
     let Scenario::Shear(s) = scenario::load(path, &set)? else {
         bail!("{}: {what} needs a simple_shear scenario", path.display());
     };
@@ -349,10 +362,13 @@ fn study_in(
     }
     .absolute()?;
     let mut progress = sheardem::protocol::progress::Progress::new(quiet);
-    Ok(
-        sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)?
-            .with_executor(executor, Some(source)),
-    )
+    let study = match on_top {
+        Some((base, _)) => base.on_top(*s, &dir, &mut progress)?,
+        None => {
+            sheardem::lab::probe::Study::new(*s, &scenario_dir, m, &dir, lab.seed, &mut progress)?
+        }
+    };
+    Ok(study.with_executor(executor, Some(source)))
 }
 
 /// The scenario with its `--set` overrides and the calibrated effect, as a file the next run

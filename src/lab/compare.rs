@@ -2,15 +2,21 @@
 //!
 //! **The error.** Simulated channels are aligned with the measured samples (on strain for a
 //! monotonic test; on cycle and position within the cycle for a cyclic one). For each channel
-//! c in (tau, sigma'_v, r_u): e_c = RMS(sim - meas) / scale_c, with scale_c the measured
-//! range of the channel, at least 1 % of sigma'_v0 for the stresses and 0.01 for r_u. The
-//! error is the mean of the three: dimensionless, independent of units and stress level, 0 for
-//! a perfect match. `compare`, `diagnose` and `calibrate` all use it.
+//! c in (tau, sigma'_v, r_u, and the lateral stress ratio K where the measurements log it):
+//! e_c = RMS(sim - meas) / scale_c, with scale_c the measured range of the channel, at least
+//! 1 % of sigma'_v0 for the stresses and 0.01 for r_u and K. The error is the mean over the
+//! channels compared: dimensionless, independent of units and stress level, 0 for a perfect
+//! match. `compare`, `diagnose` and `calibrate` all use it; measurements without K are
+//! compared on the three channels as before.
 use super::measured::{Measured, Sample};
 use serde::Serialize;
 
-/// A channel's name.
-pub const CHANNELS: [&str; 3] = ["tau", "sigma_v", "ru"];
+/// A channel's name: the three every measured file has, then K, compared where the
+/// measurements and the run both log it.
+pub const CHANNELS: [&str; 4] = ["tau", "sigma_v", "ru", "k"];
+
+/// A sample's channels, in the order of [`CHANNELS`] (K is NaN where it is not logged).
+pub type Values = [f64; 4];
 
 /// A feature of the curves.
 #[derive(Debug, Clone, Serialize)]
@@ -47,6 +53,23 @@ pub struct ChannelErrors {
     pub sigma_v: f64,
     /// Pore pressure ratio.
     pub ru: f64,
+    /// Lateral stress ratio K, where it was compared.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub k: Option<f64>,
+}
+
+impl ChannelErrors {
+    /// Each channel's error by name (`tau 0.1234, sigma_v 0.0567, ru 0.0890`, then K's).
+    pub fn listed(&self) -> String {
+        let mut s = format!(
+            "tau {:.4}, sigma_v {:.4}, ru {:.4}",
+            self.tau, self.sigma_v, self.ru
+        );
+        if let Some(k) = self.k {
+            s += &format!(", k {k:.4}");
+        }
+        s
+    }
 }
 
 /// The comparison.
@@ -62,21 +85,38 @@ pub struct Comparison {
     pub fails_at: Vec<Failure>,
     /// Measured samples compared (those inside the simulated range).
     pub samples_compared: usize,
-    /// Residuals (sim - meas) per channel at each compared sample, with its strain.
+    /// How many of [`CHANNELS`] were compared: 4 with K, else 3.
     #[serde(skip)]
-    pub residuals: Vec<(f64, [f64; 3], [f64; 3])>,
+    pub compared: usize,
+    /// The simulated and measured channels at each compared sample, with its strain.
+    #[serde(skip)]
+    pub residuals: Vec<(f64, Values, Values)>,
 }
 
 fn channel(m: &Measured, s: &Sample, c: usize) -> f64 {
     match c {
         0 => s.tau_kpa,
         1 => s.sigma_v_kpa,
-        _ => m.ru(s),
+        2 => m.ru(s),
+        _ => s.k.unwrap_or(f64::NAN),
     }
 }
 
-/// Simulated values at each measured sample: (gamma, sim[3], meas[3]).
-fn align(meas: &Measured, sim: &Measured) -> Vec<(f64, [f64; 3], [f64; 3])> {
+fn values(m: &Measured, s: &Sample) -> Values {
+    std::array::from_fn(|c| channel(m, s, c))
+}
+
+/// How many channels two series share: K too where both log it on every sample.
+pub fn compared(meas: &Measured, sim: &Measured) -> usize {
+    if meas.has_k() && sim.has_k() {
+        4
+    } else {
+        3
+    }
+}
+
+/// Simulated values at each measured sample: (gamma, sim, meas).
+fn align(meas: &Measured, sim: &Measured) -> Vec<(f64, Values, Values)> {
     let mut out = Vec::new();
     if meas.is_cyclic() {
         // position within each cycle by sample index
@@ -106,23 +146,11 @@ fn align(meas: &Measured, sim: &Measured) -> Vec<(f64, [f64; 3], [f64; 3])> {
                             channel(sim, &srows[i], ch) * (1.0 - w)
                                 + channel(sim, &srows[j], ch) * w
                         };
-                        [pick(0), pick(1), pick(2)]
+                        std::array::from_fn(pick)
                     }
-                    None => [
-                        channel(sim, &last_sim, 0),
-                        channel(sim, &last_sim, 1),
-                        channel(sim, &last_sim, 2),
-                    ],
+                    None => values(sim, &last_sim),
                 };
-                out.push((
-                    s.gamma_pct,
-                    v,
-                    [
-                        channel(meas, s, 0),
-                        channel(meas, s, 1),
-                        channel(meas, s, 2),
-                    ],
-                ));
+                out.push((s.gamma_pct, v, values(meas, s)));
             }
         }
         return out;
@@ -145,27 +173,19 @@ fn align(meas: &Measured, sim: &Measured) -> Vec<(f64, [f64; 3], [f64; 3])> {
             0.0
         };
         let v = |c: usize| channel(sim, a, c) * (1.0 - w) + channel(sim, b, c) * w;
-        out.push((
-            g,
-            [v(0), v(1), v(2)],
-            [
-                channel(meas, s, 0),
-                channel(meas, s, 1),
-                channel(meas, s, 2),
-            ],
-        ));
+        out.push((g, std::array::from_fn(v), values(meas, s)));
     }
     out
 }
 
-fn scales(meas: &Measured) -> [f64; 3] {
+fn scales(meas: &Measured, n: usize) -> Values {
     let s0 = meas.sigma_v0().abs().max(1e-9);
-    let mut out = [0.0; 3];
-    for (c, o) in out.iter_mut().enumerate() {
+    let mut out = [1.0; 4];
+    for (c, o) in out.iter_mut().enumerate().take(n) {
         let vals: Vec<f64> = meas.samples.iter().map(|s| channel(meas, s, c)).collect();
         let range = vals.iter().copied().fold(f64::MIN, f64::max)
             - vals.iter().copied().fold(f64::MAX, f64::min);
-        let floor = if c == 2 { 0.01 } else { 0.01 * s0 };
+        let floor = if c >= 2 { 0.01 } else { 0.01 * s0 };
         *o = range.max(floor);
     }
     out
@@ -174,19 +194,20 @@ fn scales(meas: &Measured) -> [f64; 3] {
 /// Compare a simulation with measurements.
 pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
     let aligned = align(meas, sim);
-    let sc = scales(meas);
-    let mut e = [0.0; 3];
+    let n = compared(meas, sim);
+    let sc = scales(meas, n);
+    let mut e = [0.0; 4];
     for (_, s, m) in &aligned {
-        for c in 0..3 {
+        for c in 0..n {
             e[c] += (s[c] - m[c]).powi(2);
         }
     }
-    let n = aligned.len().max(1) as f64;
-    for c in 0..3 {
-        e[c] = (e[c] / n).sqrt() / sc[c];
+    let rows = aligned.len().max(1) as f64;
+    for c in 0..n {
+        e[c] = (e[c] / rows).sqrt() / sc[c];
     }
     if aligned.is_empty() {
-        e = [f64::INFINITY; 3];
+        e = [f64::INFINITY; 4];
     }
     let features = if meas.is_cyclic() {
         cyclic_features(meas, sim)
@@ -194,15 +215,17 @@ pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
         monotonic_features(meas, sim)
     };
     Comparison {
-        error: (e[0] + e[1] + e[2]) / 3.0,
+        error: e[..n].iter().sum::<f64>() / n as f64,
         channels: ChannelErrors {
             tau: e[0],
             sigma_v: e[1],
             ru: e[2],
+            k: (n > 3).then_some(e[3]),
         },
         features,
-        fails_at: fails_at(&aligned, &sc),
+        fails_at: fails_at(&aligned, &sc, n),
         samples_compared: aligned.len(),
+        compared: n,
         residuals: aligned,
     }
 }
@@ -220,7 +243,7 @@ fn feature(name: &str, m: Option<f64>, s: Option<f64>) -> Feature {
     }
 }
 
-/// Value of channel c (0 tau, 1 sigma'_v, 2 r_u) at strain g (linear interpolation), if
+/// Value of channel c (0 tau, 1 sigma'_v, 2 r_u, 3 K) at strain g (linear interpolation), if
 /// inside the data.
 pub fn at(m: &Measured, g: f64, c: usize) -> Option<f64> {
     let s = &m.samples;
@@ -330,8 +353,9 @@ fn cyclic_features(meas: &Measured, sim: &Measured) -> Vec<Feature> {
     f
 }
 
-/// For each channel, the strain range where the misfit is largest, in words.
-fn fails_at(aligned: &[(f64, [f64; 3], [f64; 3])], sc: &[f64; 3]) -> Vec<Failure> {
+/// For each of the first `n` channels, the strain range where the misfit is largest, in
+/// words.
+fn fails_at(aligned: &[(f64, Values, Values)], sc: &Values, n: usize) -> Vec<Failure> {
     if aligned.len() < 4 {
         return Vec::new();
     }
@@ -340,7 +364,7 @@ fn fails_at(aligned: &[(f64, [f64; 3], [f64; 3])], sc: &[f64; 3]) -> Vec<Failure
     let bins = 10usize;
     let width = ((gmax - gmin) / bins as f64).max(1e-12);
     let mut out = Vec::new();
-    for c in 0..3 {
+    for c in 0..n {
         // mean signed residual and mean |meas| per bin
         let mut res = vec![(0.0, 0.0, 0usize); bins];
         for (g, s, m) in aligned {
@@ -392,11 +416,13 @@ fn fails_at(aligned: &[(f64, [f64; 3], [f64; 3])], sc: &[f64; 3]) -> Vec<Failure
             (0, false, false) => "too weak at large strain",
             (1, true, _) => "too dilative (sigma'_v stays too high)",
             (1, false, _) => "too contractive (sigma'_v drops too far)",
-            (_, true, _) => "pore pressure builds too fast",
-            (_, false, _) => "pore pressure builds too slowly",
+            (2, true, _) => "pore pressure builds too fast",
+            (2, false, _) => "pore pressure builds too slowly",
+            (_, true, _) => "the lateral stress stays too high against sigma'_v (K)",
+            (_, false, _) => "the lateral stress stays too low against sigma'_v (K)",
         };
         let name = CHANNELS[c];
-        let amount = if c == 2 {
+        let amount = if c >= 2 {
             format!("by {:.2}", (sum / n as f64).abs())
         } else {
             format!("by {rel:.0} %")
@@ -413,4 +439,51 @@ fn fails_at(aligned: &[(f64, [f64; 3], [f64; 3])], sc: &[f64; 3]) -> Vec<Failure
     }
     out.sort_by(|a, b| a.channel.cmp(&b.channel));
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::compare;
+    use crate::lab::measured::{Measured, Metadata, Sample};
+
+    fn series(k: Option<f64>) -> Measured {
+        let samples = (0..50)
+            .map(|i| {
+                let g = 0.1 * i as f64;
+                Sample {
+                    time_s: Some(g),
+                    cycle: 0,
+                    gamma_pct: g,
+                    tau_kpa: 20.0 * g,
+                    sigma_v_kpa: 100.0 - 5.0 * g,
+                    ru: None,
+                    k: k.map(|k| k + 0.02 * g),
+                }
+            })
+            .collect();
+        Measured {
+            samples,
+            meta: Metadata::default(),
+        }
+    }
+
+    /// K off by a constant 0.1 over a measured range of 0.098: its channel error is
+    /// 0.1 / 0.098 and the error a quarter of it, the other three being exact; without K in
+    /// the measurements it is not compared.
+    #[test]
+    fn k_is_a_fourth_channel_where_the_measurements_log_it() {
+        let c = compare(&series(Some(0.5)), &series(Some(0.6)));
+        assert_eq!(c.compared, 4);
+        let ek = 0.1 / (0.02 * 4.9);
+        assert!(
+            (c.channels.k.unwrap() - ek).abs() < 1e-9,
+            "{:?}",
+            c.channels
+        );
+        assert!((c.error - ek / 4.0).abs() < 1e-9, "{}", c.error);
+        assert!(c.fails_at.iter().any(|f| f.channel == "k"));
+        let without = compare(&series(None), &series(Some(0.6)));
+        assert_eq!((without.compared, without.channels.k), (3, None));
+        assert!(without.error.abs() < 1e-12);
+    }
 }

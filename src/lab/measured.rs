@@ -1,5 +1,5 @@
 //! Measured data: CSV with `gamma_pct,tau_kpa,sigma_v_kpa` (required) and `time_s`, `cycle`,
-//! `ru` (optional), rows in test order, blank lines and `#` comments allowed; an optional
+//! `ru`, `k` (optional), rows in test order, blank lines and `#` comments allowed; an optional
 //! sidecar `FILE.json` with the test's metadata. Bad rows are reported by line number.
 use crate::error::{bail, Context, Result};
 use crate::table::Table;
@@ -21,6 +21,9 @@ pub struct Sample {
     pub sigma_v_kpa: f64,
     /// Pore pressure ratio, if logged.
     pub ru: Option<f64>,
+    /// Lateral stress ratio K = sigma'_r / sigma'_v (the rings' or walls' normal stress over
+    /// the vertical), if logged.
+    pub k: Option<f64>,
 }
 
 /// The sidecar's metadata.
@@ -62,6 +65,10 @@ impl Measured {
         self.meta
             .sigma_v0_kpa
             .unwrap_or(self.samples[0].sigma_v_kpa)
+    }
+    /// Whether every sample logs the lateral stress ratio K.
+    pub fn has_k(&self) -> bool {
+        self.samples.iter().all(|s| s.k.is_some())
     }
     /// r_u of a sample: logged, else from sigma'_v.
     pub fn ru(&self, s: &Sample) -> f64 {
@@ -123,7 +130,12 @@ pub fn parse(text: &str) -> Result<Vec<Sample>> {
         t.require("tau_kpa")?,
         t.require("sigma_v_kpa")?,
     );
-    let (time, cycle, ru) = (t.column("time_s"), t.column("cycle"), t.column("ru"));
+    let (time, cycle, ru, k) = (
+        t.column("time_s"),
+        t.column("cycle"),
+        t.column("ru"),
+        t.column("k"),
+    );
     let mut out = Vec::new();
     for row in &t.rows {
         let cycle = match row.optional(cycle, "cycle")? {
@@ -141,6 +153,7 @@ pub fn parse(text: &str) -> Result<Vec<Sample>> {
             tau_kpa: row.number(tau, "tau_kpa")?,
             sigma_v_kpa: row.number(sigma, "sigma_v_kpa")?,
             ru: row.optional(ru, "ru")?,
+            k: row.optional(k, "k")?,
         });
     }
     if out.len() < 2 {
@@ -149,12 +162,14 @@ pub fn parse(text: &str) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
-/// Write samples and their sidecar.
+/// Write samples and their sidecar; a `k` column where every sample has K.
 pub fn write(path: &Path, samples: &[Sample], meta: &Metadata) -> Result<()> {
-    let mut s = String::from("time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru\n");
+    let with_k = samples.iter().all(|x| x.k.is_some());
+    let mut s = String::from("time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru");
+    s += if with_k { ",k\n" } else { "\n" };
     for x in samples {
         s += &format!(
-            "{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{}",
             x.time_s.map_or(String::new(), |t| format!("{t:e}")),
             x.cycle,
             x.gamma_pct,
@@ -162,6 +177,10 @@ pub fn write(path: &Path, samples: &[Sample], meta: &Metadata) -> Result<()> {
             x.sigma_v_kpa,
             x.ru.map_or(String::new(), |r| format!("{r}"))
         );
+        match x.k {
+            Some(k) if with_k => s += &format!(",{k}\n"),
+            _ => s += "\n",
+        }
     }
     crate::output::write_atomic(path, s.as_bytes())?;
     crate::output::write_atomic(

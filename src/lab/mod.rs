@@ -5,10 +5,12 @@
 //! - [`synth`]: what a laboratory would have logged, from a run's `shear.csv`;
 //! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`;
 //! - [`probe`]: runs with one more effect, scored against measurements, on the model's
-//!   packing or another (`specimens` keeps each packing's consolidated specimen);
+//!   packing or another (`specimens` keeps each packing's consolidated specimen, `runs`
+//!   the record of the runs made and the ones an earlier study left);
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
 //!   packings ([`ensemble`]; [`spread`]: the data against the ensemble's spread);
-//! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first;
+//! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first
+//!   (`on_top`: its study, on the first one's specimens where the effects act in shear);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
 //!   (`student`: the t quantiles behind it and the ensemble's paired test);
@@ -21,12 +23,14 @@ pub mod diagnose;
 pub mod ensemble;
 pub mod executor;
 pub mod measured;
+mod on_top;
 pub mod parabola;
 pub mod plan;
 pub mod pool;
 pub mod probe;
 mod probe_cluster;
 mod ranking;
+mod runs;
 mod search;
 pub mod slurm;
 mod specimens;

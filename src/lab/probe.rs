@@ -17,8 +17,8 @@ use crate::scenario::shear::ShearScenario;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::AtomicUsize;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// The file in a study run's folder that says what the run was: a run whose file matches is
 /// reused when the study runs again into the same output directory.
@@ -43,7 +43,7 @@ pub struct Study {
     /// The consolidated specimen of the scenario as it is.
     pub specimen: Arc<ConsolidatedSpecimen>,
     /// The consolidated specimens of its other packings (ensembles, the scatter).
-    specimens: Arc<Specimens>,
+    pub(super) specimens: Arc<Specimens>,
     /// Where probe runs write their files.
     pub work: PathBuf,
     /// Seed override.
@@ -53,7 +53,14 @@ pub struct Study {
     /// measurements ([`Study::with_measured`]) only runs what is new.
     pub(super) done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
     /// The folder each of those runs is in (another study's, for runs it shares).
-    made_in: Arc<Mutex<BTreeMap<String, PathBuf>>>,
+    pub(super) made_in: Arc<Mutex<BTreeMap<String, PathBuf>>>,
+    /// The runs an earlier study left in any sub-folder of `work`, by what they ran (their
+    /// `run.key`), read the first time a run is not found in its own sub-folder.
+    pub(super) earlier: Arc<OnceLock<BTreeMap<String, PathBuf>>>,
+    /// One gate a run key, held while the run is made: two studies that share their runs
+    /// ([`Study::with_measured`]) and ask for one run at once make it once, the second
+    /// waiting for the first.
+    pub(super) making: Arc<Mutex<BTreeMap<String, Arc<Mutex<()>>>>>,
     /// Runs taken from an earlier study in the same output directory.
     pub(super) reused: Arc<AtomicUsize>,
     /// Runs whose cluster task failed, with the task's error.
@@ -181,23 +188,45 @@ impl Study {
             }
             (Err(e), None) => return Err(e),
         };
-        Ok(Self {
+        let specimens = Specimens::new(configured, scenario_dir, work, may_prepare, None);
+        Ok(Self::fresh(
+            (scenario, scenario_dir, measured, catalogue),
+            Arc::new(specimen),
+            Arc::new(specimens),
+            work,
+            seed,
+        ))
+    }
+
+    /// A study of `model` (scenario, its folder, measurements, catalogue) on these
+    /// consolidated specimens, none of its runs made yet.
+    pub(super) fn fresh(
+        model: (ShearScenario, &Path, Measured, Catalogue),
+        specimen: Arc<ConsolidatedSpecimen>,
+        specimens: Arc<Specimens>,
+        work: &Path,
+        seed: Option<u64>,
+    ) -> Self {
+        let (scenario, scenario_dir, measured, catalogue) = model;
+        Self {
             scenario,
             scenario_dir: scenario_dir.to_path_buf(),
             measured,
             catalogue,
-            specimen: Arc::new(specimen),
-            specimens: Arc::new(Specimens::new(configured, scenario_dir, work, may_prepare)),
+            specimen,
+            specimens,
             work: work.to_path_buf(),
             seed,
             done: Arc::new(Mutex::new(BTreeMap::new())),
             made_in: Arc::new(Mutex::new(BTreeMap::new())),
+            earlier: Arc::default(),
+            making: Arc::default(),
             reused: Arc::new(AtomicUsize::new(0)),
             failed: Arc::new(Mutex::new(BTreeMap::new())),
             executor: Executor::Local,
             source: None,
             cluster: Arc::new(Mutex::new(ClusterLog::default())),
-        })
+        }
     }
 
     /// The study with its runs going to `executor`; `source` says where its model and
@@ -233,6 +262,8 @@ impl Study {
             seed: self.seed,
             done: Arc::clone(&self.done),
             made_in: Arc::clone(&self.made_in),
+            earlier: Arc::default(),
+            making: Arc::clone(&self.making),
             reused: Arc::clone(&self.reused),
             failed: Arc::clone(&self.failed),
             // its new runs are made here: a cluster's tasks would need the specimen and the
@@ -371,78 +402,6 @@ impl Study {
         }
     }
 
-    /// A run's channels from the record, or from a finished run of the same study in its
-    /// sub-folder (a study run again into the same output directory), or made now by `make`
-    /// and recorded; scored against the measurements. A run whose cluster task failed
-    /// reports the task's error.
-    fn once(&self, run: &StudyRun, make: impl FnOnce() -> Result<PathBuf>) -> Result<Scored> {
-        let key = run.key();
-        if let Some(e) = self.failed.lock().unwrap().get(&key) {
-            crate::bail!("{e}");
-        }
-        let known = self.done.lock().unwrap().get(&key).cloned();
-        let samples = match known {
-            Some(s) => s,
-            None => {
-                let s = match self.finished(&key, &run.tag()) {
-                    Some(s) => {
-                        self.reused.fetch_add(1, Ordering::Relaxed);
-                        s
-                    }
-                    None => {
-                        let dir = make()?;
-                        let s = super::synth::read_run(&dir)?;
-                        crate::output::write_atomic(
-                            &dir.join(RUN_KEY),
-                            self.run_key(&key).as_bytes(),
-                        )?;
-                        s
-                    }
-                };
-                self.record(run, s.clone());
-                s
-            }
-        };
-        Ok(self.scored(samples))
-    }
-
-    /// Keep the channels of `run`, made or found in its folder of this study.
-    pub(super) fn record(&self, run: &StudyRun, samples: Vec<Sample>) {
-        let key = run.key();
-        self.made_in
-            .lock()
-            .unwrap()
-            .insert(key.clone(), self.work.join(run.tag()));
-        self.done.lock().unwrap().insert(key, samples);
-    }
-
-    /// The folder `run` was made in, once it was (it may be another study's that shares
-    /// its runs with this one).
-    pub fn made_in(&self, run: &StudyRun) -> Option<PathBuf> {
-        self.made_in.lock().unwrap().get(&run.key()).cloned()
-    }
-
-    /// What identifies a run of this study: what it ran, the scenario as written, the
-    /// model's packing seed.
-    pub(super) fn run_key(&self, key: &str) -> String {
-        format!("{key}\nseed {}\n{:?}\n", self.model_seed(), self.scenario)
-    }
-
-    /// The channels of a run that finished in sub-folder `tag` with the same key.
-    pub(super) fn finished(&self, key: &str, tag: &str) -> Option<Vec<Sample>> {
-        let dir = self.work.join(tag);
-        let written = std::fs::read_to_string(dir.join(RUN_KEY)).ok()?;
-        if written != self.run_key(key) {
-            return None;
-        }
-        super::synth::read_run(&dir).ok()
-    }
-
-    /// How many runs of this study were taken from an earlier one in its output directory.
-    pub fn reused(&self) -> usize {
-        self.reused.load(Ordering::Relaxed)
-    }
-
     /// Make `run` into its sub-folder; `resumable`: with checkpoints, going on from an
     /// earlier attempt's (a cluster task's way; the result is the same).
     pub(super) fn make(&self, run: &StudyRun, resumable: bool) -> Result<PathBuf> {
@@ -554,7 +513,7 @@ impl Study {
             .collect()
     }
 
-    fn scored(&self, samples: Vec<Sample>) -> Scored {
+    pub(super) fn scored(&self, samples: Vec<Sample>) -> Scored {
         let sim = Measured {
             samples,
             meta: self.measured.meta.clone(),
@@ -568,10 +527,19 @@ impl Study {
     }
 
     /// The error one packing of the model scores against another, as if it were the
-    /// measurements: how far apart two specimens of the same model are.
+    /// measurements: how far apart two specimens of the same model are, on the channels the
+    /// measurements have (K only where they log it).
     pub fn distance(&self, a: &Scored, b: &Scored) -> f64 {
+        let with_k = self.measured.has_k();
         let as_measured = |s: &Scored| Measured {
-            samples: s.samples.clone(),
+            samples: s
+                .samples
+                .iter()
+                .map(|x| Sample {
+                    k: x.k.filter(|_| with_k),
+                    ..*x
+                })
+                .collect(),
             meta: self.measured.meta.clone(),
         };
         compare(&as_measured(a), &as_measured(b)).error

@@ -27,9 +27,9 @@ impl Study {
                 continue;
             }
             match self.finished(&r.key(), &r.tag()) {
-                Some(s) => {
+                Some((dir, s)) => {
                     self.reused.fetch_add(1, Ordering::Relaxed);
-                    self.record(r, s);
+                    self.record(r, dir, s);
                 }
                 None => any = true,
             }
@@ -69,8 +69,8 @@ impl Study {
                 )),
             };
             match made {
-                Ok(s) => {
-                    self.record(r, s);
+                Ok((dir, s)) => {
+                    self.record(r, dir, s);
                 }
                 Err(e) => {
                     self.failed.lock().unwrap().insert(r.key(), e);

@@ -23,6 +23,9 @@ pub(crate) struct Specimens {
     /// Whether a missing one may be prepared here (a cluster task only loads them: its
     /// driver prepared them before submitting).
     may_prepare: bool,
+    /// Another study's specimens, the same up to shear, that a missing one is taken from
+    /// (and saved here) before it is prepared.
+    from: Option<Arc<Specimens>>,
     slots: Mutex<BTreeMap<u64, Slot>>,
 }
 
@@ -32,12 +35,14 @@ impl Specimens {
         scenario_dir: &Path,
         work: &Path,
         may_prepare: bool,
+        from: Option<Arc<Specimens>>,
     ) -> Self {
         Self {
             configured,
             scenario_dir: scenario_dir.to_path_buf(),
             dir: work.join("checkpoints"),
             may_prepare,
+            from,
             slots: Mutex::new(BTreeMap::new()),
         }
     }
@@ -55,7 +60,7 @@ impl Specimens {
         let slot = Arc::clone(self.slots.lock().unwrap().entry(seed).or_default());
         let mut slot = slot.lock().unwrap();
         if slot.is_none() {
-            *slot = Some(self.make(seed).map(Arc::new).map_err(|e| format!("{e:#}")));
+            *slot = Some(self.make(seed).map_err(|e| format!("{e:#}")));
         }
         match slot.as_ref().expect("filled above") {
             Ok(s) => Ok(Arc::clone(s)),
@@ -63,7 +68,7 @@ impl Specimens {
         }
     }
 
-    fn make(&self, seed: u64) -> Result<ConsolidatedSpecimen> {
+    fn make(&self, seed: u64) -> Result<Arc<ConsolidatedSpecimen>> {
         let path = self.dir.join(format!("consolidated-{seed}.ckpt"));
         let fingerprint = self.configured.consolidation_fingerprint(seed);
         let saved = ConsolidatedSpecimen::load(
@@ -73,7 +78,13 @@ impl Specimens {
             &fingerprint,
         );
         match saved {
-            Ok(s) => Ok(s),
+            Ok(s) => Ok(Arc::new(s)),
+            Err(_) if self.may_prepare && self.from.is_some() => {
+                let from = self.from.as_ref().expect("checked above");
+                let s = from.get(seed)?;
+                s.save(&path, &fingerprint)?;
+                Ok(s)
+            }
             Err(_) if self.may_prepare => {
                 let s = shear_test::consolidate(
                     self.configured.clone(),
@@ -82,7 +93,7 @@ impl Specimens {
                     &mut Progress::silent(),
                 )?;
                 s.save(&path, &fingerprint)?;
-                Ok(s)
+                Ok(Arc::new(s))
             }
             Err(e) => Err(e),
         }

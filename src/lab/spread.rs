@@ -12,7 +12,8 @@
 //! and sigma_c the noise of the measured channel, estimated from its second differences
 //! (white noise of variance sigma^2 gives second differences of variance 6 sigma^2; the
 //! curvature of a curve sampled at a few hundred points adds little). The misfit is the RMS
-//! of z over the samples, averaged over tau, sigma'_v and r_u: about 1 where the data lie
+//! of z over the samples, averaged over tau, sigma'_v and r_u (and K where it is logged):
+//! about 1 where the data lie
 //! inside the candidate's spread, several where no packing of the candidate would give them.
 use super::compare::Comparison;
 
@@ -84,9 +85,9 @@ fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
         .collect()
 }
 
-/// `per_channel` of each of tau, sigma'_v and r_u's samples against the ensemble of
-/// `members`, averaged over the three; `None` for fewer than two members or no common
-/// sample.
+/// `per_channel` of each channel's samples (tau, sigma'_v, r_u, and K where every member
+/// compared it) against the ensemble of `members`, averaged over the channels; `None` for
+/// fewer than two members or no common sample.
 fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64) -> Option<f64> {
     if members.len() < 2 {
         return None;
@@ -95,11 +96,12 @@ fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64
     if n == 0 {
         return None;
     }
+    let channels = members.iter().map(|m| m.compared).min().unwrap_or(3);
     Some(
-        (0..3)
+        (0..channels)
             .map(|c| per_channel(&samples(members, n, c)))
             .sum::<f64>()
-            / 3.0,
+            / channels as f64,
     )
 }
 
@@ -162,17 +164,23 @@ mod tests {
     use crate::lab::compare::{ChannelErrors, Comparison};
 
     fn comparison(rows: Vec<(f64, [f64; 3], [f64; 3])>) -> Comparison {
+        let four = |v: [f64; 3]| [v[0], v[1], v[2], f64::NAN];
         Comparison {
             error: 0.0,
             channels: ChannelErrors {
                 tau: 0.0,
                 sigma_v: 0.0,
                 ru: 0.0,
+                k: None,
             },
             features: Vec::new(),
             fails_at: Vec::new(),
             samples_compared: rows.len(),
-            residuals: rows,
+            compared: 3,
+            residuals: rows
+                .into_iter()
+                .map(|(g, a, b)| (g, four(a), four(b)))
+                .collect(),
         }
     }
 

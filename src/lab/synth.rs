@@ -1,8 +1,10 @@
 //! Synthetic measurements: what a laboratory logger would have recorded of a run.
 //!
 //! Only laboratory channels are kept (time, cycle, strain, shear stress, vertical stress,
-//! r_u), resampled at a fixed time interval like a logger, with optional relative Gaussian
-//! noise on the stresses (r_u follows the noisy sigma'_v).
+//! r_u, and the lateral stress ratio K when the logger is asked for it, as a device with
+//! lateral load cells or instrumented rings records it), resampled at a fixed time interval
+//! like a logger, with optional relative Gaussian noise on the stresses and on K (r_u follows
+//! the noisy sigma'_v).
 use super::measured::{Metadata, Sample};
 use crate::effects::Catalogue;
 use crate::error::{bail, Context, Result};
@@ -25,8 +27,13 @@ pub fn read_run(dir_or_csv: &Path) -> Result<Vec<Sample>> {
     super::measured::parse(&text).with_context(|| format!("simulated data {}", path.display()))
 }
 
-/// Resample `run` at `points` equal time steps and add noise of relative size `noise`.
-pub fn logger(run: &[Sample], points: usize, noise: f64, seed: u64) -> Result<Vec<Sample>> {
+/// Resample `run` at the logger's `points` equal time steps and add noise of relative size
+/// `noise` (seeded by its `seed`); K is kept where the logger logs it and the run has it.
+pub fn logger(run: &[Sample], logger: &Logger) -> Result<Vec<Sample>> {
+    let (points, noise, seed) = (logger.points, logger.noise, logger.seed);
+    if logger.k && !run.iter().all(|s| s.k.is_some()) {
+        bail!("the run has no K to log (its shear.csv has no `k` column)");
+    }
     if !(0.0..1.0).contains(&noise) {
         bail!("--noise {noise} must be in [0, 1)");
     }
@@ -38,6 +45,9 @@ pub fn logger(run: &[Sample], points: usize, noise: f64, seed: u64) -> Result<Ve
     let sigma0 = run[0].sigma_v_kpa;
     let mut rng = rand_pcg::Pcg64::seed_from_u64(seed);
     let normal = Normal::new(0.0, 1.0).unwrap();
+    // K's noise has a generator of its own, so that asking for K leaves the stresses' noise
+    // as it was
+    let mut rng_k = rand_pcg::Pcg64::seed_from_u64(seed ^ 0x9e37_79b9_7f4a_7c15);
     let mut out = Vec::with_capacity(points);
     let mut k = 0;
     for i in 0..points {
@@ -58,6 +68,13 @@ pub fn logger(run: &[Sample], points: usize, noise: f64, seed: u64) -> Result<Ve
             tau *= 1.0 + noise * normal.sample(&mut rng);
             sv *= 1.0 + noise * normal.sample(&mut rng);
         }
+        let k_ratio = match (logger.k, a.k, b.k) {
+            (true, Some(ka), Some(kb)) if noise > 0.0 => {
+                Some(lerp(ka, kb) * (1.0 + noise * normal.sample(&mut rng_k)))
+            }
+            (true, Some(ka), Some(kb)) => Some(lerp(ka, kb)),
+            _ => None,
+        };
         out.push(Sample {
             time_s: Some(ti - t0),
             cycle: if w < 0.5 { a.cycle } else { b.cycle },
@@ -65,6 +82,7 @@ pub fn logger(run: &[Sample], points: usize, noise: f64, seed: u64) -> Result<Ve
             tau_kpa: tau,
             sigma_v_kpa: sv,
             ru: Some((sigma0 - sv) / sigma0),
+            k: k_ratio,
         });
     }
     Ok(out)
@@ -92,6 +110,8 @@ pub struct Logger {
     pub noise: f64,
     /// Logged points.
     pub points: usize,
+    /// Whether the lateral stress ratio K is logged too.
+    pub k: bool,
 }
 
 /// Run `sc` (its effects built from `catalogue`) with the logger's packing seed and write
@@ -127,7 +147,7 @@ pub fn synthesize(
     };
     shear_test::run(run, effects)?;
     let samples = read_run(&run_dir)?;
-    let logged = self::logger(&samples, logger.points, logger.noise, logger.seed)?;
+    let logged = self::logger(&samples, &logger)?;
     let meta = metadata(&run_dir, cyclic, csr)?;
     if let Some(parent) = out.parent() {
         if !parent.as_os_str().is_empty() {

@@ -59,8 +59,10 @@ pub(super) fn page(
     if let Some(c) = comparison {
         let _ = write!(
             s,
-            "<h2>Against the measurements</h2><p>error {:.4} (tau {:.4}, sigma'_v {:.4}, r_u {:.4}; {} samples)</p>",
-            c.error, c.channels.tau, c.channels.sigma_v, c.channels.ru, c.samples_compared
+            "<h2>Against the measurements</h2><p>error {:.4} ({}; {} samples)</p>",
+            c.error,
+            c.channels.listed(),
+            c.samples_compared
         );
         s.push_str("<table class=\"features\"><tr><th>feature</th><th>measured</th><th>simulated</th><th>relative error</th></tr>");
         let f = |x: Option<f64>| x.map(|v| format!("{v:.4}")).unwrap_or_else(|| "-".into());

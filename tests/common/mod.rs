@@ -216,3 +216,34 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
         );
     }
 }
+
+/// The study of the lab box (`scenarios/quick/shear_box/lab-box.toml` as it is), made once
+/// for the test process: its runs do not depend on the measurements, so the hidden-effect
+/// suite and the random draws score one set of probes and packings, each data set through
+/// [`sheardem::lab::probe::Study::with_measured`] in a folder of its own. Its folder is in
+/// the target's test scratch directory, emptied when the study is made, so no run of an
+/// earlier test process is ever taken for one of this one's.
+pub fn lab_box_study() -> &'static sheardem::lab::probe::Study {
+    static STUDY: std::sync::OnceLock<sheardem::lab::probe::Study> = std::sync::OnceLock::new();
+    STUDY.get_or_init(|| {
+        let path = root().join("scenarios/quick/shear_box/lab-box.toml");
+        let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join("lab-box-study");
+        let _ = std::fs::remove_dir_all(&work);
+        let t = tmp();
+        let csv = t.path().join("m.csv");
+        std::fs::write(
+            &csv,
+            "time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru\n0,0,0,0,100,0\n1,0,1,10,100,0\n2,0,2,20,100,0\n",
+        )
+        .unwrap();
+        sheardem::lab::probe::Study::new(
+            load_shear(&path, &[]),
+            path.parent().unwrap(),
+            sheardem::lab::measured::read(&csv).unwrap(),
+            &work,
+            None,
+            &mut sheardem::protocol::progress::Progress::silent(),
+        )
+        .unwrap()
+    })
+}

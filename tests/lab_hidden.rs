@@ -162,16 +162,17 @@ fn hidden_effects_are_ranked_first_and_recovered() {
                 .undecided
                 .iter()
                 .any(|p| p[0] == d.ranking[0].effect && p[1] == h.effect);
+        let head = format!(
+            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e}",
+            h.effect,
+            d.ranking[0].effect,
+            me.explained,
+            estimate.unwrap_or(f64::NAN),
+        );
         if catalogue.info(h.effect).unwrap().is_knob() {
             // every point of a knob's calibration prepares its packings anew: the random
             // draws (lab_draw.rs) calibrate the knobs; here they are ranked
-            table.push(format!(
-                "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | (calibrated in the draws)",
-                h.effect,
-                d.ranking[0].effect,
-                me.explained,
-                estimate.unwrap_or(f64::NAN),
-            ));
+            table.push(format!("{head} | (calibrated in the draws)"));
             if !named {
                 failed.push(h.effect);
             }
@@ -196,11 +197,7 @@ fn hidden_effects_are_ranked_first_and_recovered() {
             .get(h.param)
             .map(|[lo, hi]| lo <= truth && truth <= hi);
         table.push(format!(
-            "{} | {truth:.4e} | {rank} (first {}) | {:.2} | {:.4e} | {fitted:.4e} {} | {:.4} -> {:.4} | {floor:.4}",
-            h.effect,
-            d.ranking[0].effect,
-            me.explained,
-            estimate.unwrap_or(f64::NAN),
+            "{head} | {fitted:.4e} {} | {:.4} -> {:.4} | {floor:.4}",
             match c.interval.get(h.param) {
                 Some([lo, hi]) => format!("[{lo:.4e}, {hi:.4e}]"),
                 None => String::new(),

@@ -68,11 +68,16 @@ pub fn logger(run: &[Sample], logger: &Logger) -> Result<Vec<Sample>> {
             tau *= 1.0 + noise * normal.sample(&mut rng);
             sv *= 1.0 + noise * normal.sample(&mut rng);
         }
+        // every row of the run has K where it is logged (checked above)
         let k_ratio = match (logger.k, a.k, b.k) {
-            (true, Some(ka), Some(kb)) if noise > 0.0 => {
-                Some(lerp(ka, kb) * (1.0 + noise * normal.sample(&mut rng_k)))
+            (true, Some(ka), Some(kb)) => {
+                let k = lerp(ka, kb);
+                Some(if noise > 0.0 {
+                    k * (1.0 + noise * normal.sample(&mut rng_k))
+                } else {
+                    k
+                })
             }
-            (true, Some(ka), Some(kb)) => Some(lerp(ka, kb)),
             _ => None,
         };
         out.push(Sample {

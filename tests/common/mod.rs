@@ -229,17 +229,18 @@ pub fn lab_box_study() -> &'static sheardem::lab::probe::Study {
         let path = root().join("scenarios/quick/shear_box/lab-box.toml");
         let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join("lab-box-study");
         let _ = std::fs::remove_dir_all(&work);
-        let t = tmp();
-        let csv = t.path().join("m.csv");
-        std::fs::write(
-            &csv,
-            "time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru\n0,0,0,0,100,0\n1,0,1,10,100,0\n2,0,2,20,100,0\n",
-        )
-        .unwrap();
+        // measurements nobody made: each data set comes in through `with_measured`
+        let none = sheardem::lab::measured::Measured {
+            samples: sheardem::lab::measured::parse(
+                "gamma_pct,tau_kpa,sigma_v_kpa\n0,0,100\n1,10,100\n2,20,100\n",
+            )
+            .unwrap(),
+            meta: Default::default(),
+        };
         sheardem::lab::probe::Study::new(
             load_shear(&path, &[]),
             path.parent().unwrap(),
-            sheardem::lab::measured::read(&csv).unwrap(),
+            none,
             &work,
             None,
             &mut sheardem::protocol::progress::Progress::silent(),

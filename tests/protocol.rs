@@ -503,8 +503,9 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
 /// short of the target, and says so, naming the key; one whose scale counts the dashpots
 /// consolidates to sigma'_v0.
 /// The cyclic stress servo on the bottom cap has the consolidation servo's bound: at a gain
-/// of 0.8 on PFC's scale (the default is 0.05), with the lab box's dashpots, its loop gain's
-/// dashpot share is past (2 - 0.8) / 1.6 = 0.75 and the cap's speed swings between its limit
+/// of 0.8 on PFC's scale (the default is 0.05), with the lab box's dashpots and sheared at
+/// the consolidation's 1e-6 s (the share c / (k dt) falls as the step grows: at the box's own
+/// 1.75e-6 s it is under the bound), its loop gain's dashpot share is past (2 - 0.8) / 1.6 = 0.75 and the cap's speed swings between its limit
 /// and a fraction of it every few steps (with damping ratio 0.1: share 3.5, the cap force's
 /// swing growing from +-7 to +-22 N in 70 steps); the run says so and names the key,
 /// and a servo that counts the dashpots is not warned about.
@@ -523,6 +524,8 @@ fn a_cyclic_servo_past_its_dashpot_bound_is_named() {
                     "shear.max_cycles=1",
                     "--set",
                     "shear.servo_gain=0.8",
+                    "--set",
+                    "shear.dt_s=1e-6",
                     "--set",
                     servo,
                 ],

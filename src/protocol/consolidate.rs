@@ -480,15 +480,19 @@ fn next_friction(tried: &[(f64, f64)], target: f64) -> f64 {
     let (m1, e1) = tried[tried.len() - 1];
     if tried.len() >= 2 {
         let (m0, e0) = tried[tried.len() - 2];
-        if (e1 - e0).abs() > 1e-6 && (m1 - m0).abs() > 1e-9 {
+        // only a secant that rises with the friction, as the void ratio does: a flat or
+        // falling one (two noisy tries close together) points the wrong way, to no friction
+        if (e1 - e0).abs() > 1e-6 && (m1 - m0).abs() > 1e-9 && (e1 - e0) / (m1 - m0) > 0.0 {
             let m = m1 + (target - e1) * (m1 - m0) / (e1 - e0);
             return m.clamp(0.0, 2.0 * m1.max(m0).max(0.05));
         }
     }
+    // every try on one side: beyond the farthest of them, in the direction the target lies
+    let frictions = tried.iter().map(|t| t.0);
     if e1 < target {
-        (2.0 * m1).max(0.05)
+        (2.0 * frictions.fold(m1, f64::max)).max(0.05)
     } else {
-        0.5 * m1
+        0.5 * frictions.fold(m1, f64::min)
     }
 }
 
@@ -532,5 +536,22 @@ mod tests {
         // a fresh bracket still interpolates
         let m = next_friction(&[(0.0, 0.70), (0.1, 0.74)], 0.72);
         assert!((m - 0.05).abs() < 1e-12, "{m}");
+    }
+
+    #[test]
+    fn void_ratio_targeting_never_steps_against_the_friction() {
+        // two tries too dense, the second (more friction) a little denser by packing noise:
+        // the secant through them falls, and would send the next try to no friction at all
+        let m = next_friction(&[(0.2, 0.700), (0.4, 0.695)], 0.74);
+        assert!((m - 0.8).abs() < 1e-12, "{m}");
+        // two tries too loose, the second (less friction) a little looser
+        let m = next_friction(&[(0.4, 0.780), (0.2, 0.790)], 0.74);
+        assert!((m - 0.1).abs() < 1e-12, "{m}");
+        // a flat response steps on likewise
+        let m = next_friction(&[(0.2, 0.700), (0.4, 0.700)], 0.74);
+        assert!((m - 0.8).abs() < 1e-12, "{m}");
+        // a secant that rises is still followed
+        let m = next_friction(&[(0.2, 0.700), (0.4, 0.720)], 0.74);
+        assert!((m - 0.6).abs() < 1e-12, "{m}");
     }
 }

@@ -11,12 +11,8 @@ use super::interactions::Interactions;
 use super::neighbours::{Neighbours, SlotContact, SlotForce};
 use super::particles::Particles;
 use super::walls::WallSet;
-use crate::shapes::dispatcher;
 use crate::Vec3;
 use contact::{History, Kinematics};
-use parry3d_f64::math::{Pose, Vector};
-use parry3d_f64::query::QueryDispatcher;
-use parry3d_f64::shape::Ball;
 use rayon::prelude::*;
 
 const MIN_LEN: usize = 512;
@@ -38,7 +34,7 @@ fn clear(h: &mut History, f: &mut SlotForce, c: &mut SlotContact) {
     }
 }
 
-/// Evaluate every particle-wall slot through Parry's contact query.
+/// Evaluate every particle-wall slot through the wall's contact query (Parry's arithmetic).
 pub fn wall_forces(
     p: &Particles,
     walls: &WallSet,
@@ -47,7 +43,6 @@ pub fn wall_forces(
     dt: f64,
 ) {
     let (wp, ww, nb_seam) = (&nb.wp, &nb.ww, &nb.wall_seam);
-    let disp = dispatcher();
     nb.wall_history
         .par_iter_mut()
         .zip(nb.wall_force.par_iter_mut())
@@ -59,11 +54,7 @@ pub fn wall_forces(
             let wall = &walls.walls[w as usize];
             let x = p.pos[i];
             let r = p.radius[i];
-            let pos12 = wall
-                .pose
-                .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
-            let hit = disp.contact(&pos12, wall.shape.as_ref(), &Ball::new(r), 0.0);
-            let Ok(Some(contact)) = hit else {
+            let Some(contact) = wall.ball_contact(&x, r, 0.0) else {
                 clear(h, f, sc);
                 return;
             };

@@ -10,13 +10,9 @@
 //! force stage skip the history of slots that stay apart.
 use super::broad_phase::BroadPhase;
 use super::walls::{WallSet, SEAM_TOLERANCE};
-use crate::shapes::dispatcher;
 use crate::Vec3;
 use contact::History;
 use parry3d_f64::bounding_volume::BoundingVolume;
-use parry3d_f64::math::Pose;
-use parry3d_f64::query::QueryDispatcher;
-use parry3d_f64::shape::Ball;
 
 /// What one sphere-wall slot exerts, as the last force stage left it: the only part of a slot
 /// the gather reads, kept apart from [`SlotContact`].
@@ -225,7 +221,6 @@ impl Neighbours {
 
         // particle-wall candidates: Bvh/cell query with the wall's AABB, then Parry's exact
         // contact query with the skin as prediction distance
-        let disp = dispatcher();
         let mut wall_pairs: Vec<(u32, u16)> = Vec::new();
         let mut hits = Vec::new();
         for (w, wall) in walls.walls.iter().enumerate() {
@@ -233,11 +228,10 @@ impl Neighbours {
             bp.query_aabb(&aabb, &mut hits);
             for &p in &hits {
                 let c = pos[p as usize];
-                let ball_pose =
-                    Pose::from_translation(parry3d_f64::math::Vector::new(c.x, c.y, c.z));
-                let pos12 = wall.pose.inv_mul(&ball_pose);
-                let ball = Ball::new(radius[p as usize]);
-                if let Ok(Some(_)) = disp.contact(&pos12, wall.shape.as_ref(), &ball, self.skin) {
+                if wall
+                    .ball_contact(&c, radius[p as usize], self.skin)
+                    .is_some()
+                {
                     wall_pairs.push((p, w as u16));
                 }
             }

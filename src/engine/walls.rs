@@ -3,8 +3,10 @@
 //! A wall is a Parry shape at a pose with a velocity. Who moves it (a prescribed velocity, a
 //! servo, a ring's equation of motion) is the device's business; the engine only reads the
 //! pose and velocity and writes back what the particles exert on it.
+use crate::shapes::PartShape;
 use crate::Vec3;
-use parry3d_f64::math::Pose;
+use parry3d_f64::math::{Pose, Vector};
+use parry3d_f64::query::Contact;
 use parry3d_f64::shape::SharedShape;
 
 /// Index of a wall in its [`WallSet`].
@@ -42,6 +44,8 @@ pub struct Wall {
     /// not counted: a sphere at the seam of two flush rings touches one continuous bore. A
     /// point exactly on both surfaces belongs to the wall with the lower id.
     pub adjacent: Vec<WallId>,
+    /// The shape's kind, resolved when the wall is made (a wall keeps its shape).
+    part: PartShape,
 }
 
 impl Wall {
@@ -49,6 +53,7 @@ impl Wall {
     pub fn new(name: impl Into<String>, shape: SharedShape, pose: Pose, material: u16) -> Self {
         Self {
             name: name.into(),
+            part: PartShape::of(shape.as_ref()),
             shape,
             pose,
             velocity: Vec3::zeros(),
@@ -61,6 +66,17 @@ impl Wall {
             normal_sum: 0.0,
             adjacent: Vec::new(),
         }
+    }
+
+    /// Contact of a ball of `radius` centred at `x` (world frame) with the wall, found up to
+    /// a gap of `prediction`: the wall's frame is the contact's first.
+    #[inline]
+    pub fn ball_contact(&self, x: &Vec3, radius: f64, prediction: f64) -> Option<Contact> {
+        let pos12 = self
+            .pose
+            .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
+        self.part
+            .contact(&pos12, self.shape.as_ref(), radius, prediction)
     }
 
     /// World position of the wall frame's origin.
@@ -141,16 +157,8 @@ impl WallSet {
     /// query as the force stage (outputs only: the force stage does not keep normals); None
     /// when they do not touch.
     pub fn normal_towards(&self, w: u16, centre: Vec3, radius: f64) -> Option<Vec3> {
-        use parry3d_f64::math::{Pose, Vector};
-        use parry3d_f64::query::QueryDispatcher;
         let wall = &self.walls[w as usize];
-        let pos12 = wall.pose.inv_mul(&Pose::from_translation(Vector::new(
-            centre.x, centre.y, centre.z,
-        )));
-        let ball = parry3d_f64::shape::Ball::new(radius);
-        let c = crate::shapes::dispatcher()
-            .contact(&pos12, wall.shape.as_ref(), &ball, 0.0)
-            .ok()??;
+        let c = wall.ball_contact(&centre, radius, 0.0)?;
         let nw = wall.pose.rotation * c.normal1;
         Some(-Vec3::new(nw.x, nw.y, nw.z))
     }

@@ -89,6 +89,80 @@ fn cuboid_ball_outside(
     Some(Some(Contact::new(proj, n2 * ball.radius, n1, n2, dist)))
 }
 
+/// A part's shape resolved once to the kind whose ball contact this module answers, so
+/// that a query a step does not ask the shape what it is (a wall keeps one).
+#[derive(Debug, Clone, Copy)]
+pub enum PartShape {
+    /// A [`RingShape`].
+    Ring(RingShape),
+    /// A [`DiscShape`].
+    Disc(DiscShape),
+    /// Parry's `HalfSpace`.
+    HalfSpace(HalfSpace),
+    /// Parry's `Cuboid`.
+    Cuboid(Cuboid),
+    /// Any other shape: Parry's dispatcher answers it.
+    Other,
+}
+
+impl PartShape {
+    /// The kind of `shape`.
+    pub fn of(shape: &dyn Shape) -> Self {
+        if let Some(r) = shape.as_shape::<RingShape>() {
+            Self::Ring(*r)
+        } else if let Some(d) = shape.as_shape::<DiscShape>() {
+            Self::Disc(*d)
+        } else if let Some(h) = shape.as_shape::<HalfSpace>() {
+            Self::HalfSpace(*h)
+        } else if let Some(b) = shape.as_shape::<Cuboid>() {
+            Self::Cuboid(*b)
+        } else {
+            Self::Other
+        }
+    }
+
+    /// Contact of `ball` at `pos` (in the part's frame) with the part, the part first;
+    /// `None` for [`PartShape::Other`], which this module does not answer.
+    #[inline]
+    fn ball_contact(&self, pos: &Pose, ball: &Ball, prediction: Real) -> Option<Option<Contact>> {
+        Some(match self {
+            Self::Ring(r) => DeviceDispatcher::ball_part(pos, ball, prediction, |c, rad| {
+                r.ball_contact_local(c, rad)
+            }),
+            Self::Disc(d) => DeviceDispatcher::ball_part(pos, ball, prediction, |c, rad| {
+                d.ball_contact_local(c, rad)
+            }),
+            // Parry's own function, called for a ball rather than through its dispatcher
+            Self::HalfSpace(h) => contact_halfspace_support_map(pos, h, ball, prediction),
+            Self::Cuboid(b) => match cuboid_ball_outside(pos, b, ball, prediction) {
+                Some(c) => c,
+                None => contact_convex_polyhedron_ball(pos, b, ball, prediction),
+            },
+            Self::Other => return None,
+        })
+    }
+
+    /// Contact of a ball of `radius` at `pos12` (in the frame of `shape`, whose kind this
+    /// is) with the part, the part first: what [`dispatcher`] answers, to the bit.
+    #[inline]
+    pub fn contact(
+        &self,
+        pos12: &Pose,
+        shape: &dyn Shape,
+        radius: Real,
+        prediction: Real,
+    ) -> Option<Contact> {
+        let ball = Ball::new(radius);
+        match self.ball_contact(pos12, &ball, prediction) {
+            Some(c) => c,
+            None => DefaultQueryDispatcher
+                .contact(pos12, shape, &ball, prediction)
+                .ok()
+                .flatten(),
+        }
+    }
+}
+
 impl QueryDispatcher for DeviceDispatcher {
     fn contact(
         &self,
@@ -102,25 +176,9 @@ impl QueryDispatcher for DeviceDispatcher {
             (Some(b), None) => (g2, b, pos12.inverse(), true),
             _ => return Err(Unsupported),
         };
-        let c = if let Some(r) = part.as_shape::<RingShape>() {
-            Self::ball_part(&pos, ball, prediction, |c, rad| {
-                r.ball_contact_local(c, rad)
-            })
-        } else if let Some(d) = part.as_shape::<DiscShape>() {
-            Self::ball_part(&pos, ball, prediction, |c, rad| {
-                d.ball_contact_local(c, rad)
-            })
-        } else if let Some(h) = part.as_shape::<HalfSpace>() {
-            // Parry's own function, called for a ball rather than through its dispatcher
-            contact_halfspace_support_map(&pos, h, ball, prediction)
-        } else if let Some(b) = part.as_shape::<Cuboid>() {
-            match cuboid_ball_outside(&pos, b, ball, prediction) {
-                Some(c) => c,
-                None => contact_convex_polyhedron_ball(&pos, b, ball, prediction),
-            }
-        } else {
-            return Err(Unsupported);
-        };
+        let c = PartShape::of(part)
+            .ball_contact(&pos, ball, prediction)
+            .ok_or(Unsupported)?;
         Ok(if flipped { c.map(|c| c.flipped()) } else { c })
     }
     fn intersection_test(
@@ -179,7 +237,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     /// The cuboid's own path gives Parry's contact to the bit, outside, inside, on edges and
-    /// corners, from either side of the query and in a turned frame; so does a plane's.
+    /// corners, from either side of the query and in a turned frame; so does a plane's, and
+    /// so does each through the kind a wall resolves once.
     #[test]
     fn a_cuboid_contact_is_parrys_to_the_bit() {
         let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
@@ -227,6 +286,11 @@ mod tests {
                     })
                 };
                 assert_eq!(bits(&a), bits(&b), "centre {p:?}, turned {}", k % 3 == 0);
+                // a wall's resolved kind, the part first, answers the same
+                if g2.as_shape::<Ball>().is_some() {
+                    let w = PartShape::of(g1).contact(&pos, g1, ball.radius, 0.0);
+                    assert_eq!(bits(&w), bits(&b), "kind of {:?}", PartShape::of(g1));
+                }
                 if a.is_some() {
                     touching += 1;
                 }

@@ -313,10 +313,11 @@ struct DiagnoseArgs {
 struct CalibrateArgs {
     #[command(flatten)]
     lab: Lab,
-    /// Effect to add and fit (see `sheardem effects`).
-    #[arg(long = "with")]
-    with: String,
-    /// Start value of the parameter.
+    /// Effect to add and fit (see `sheardem effects`); given twice or more, the effects are
+    /// fitted together, each in turn on top of the others at their latest values.
+    #[arg(long = "with", required = true)]
+    with: Vec<String>,
+    /// Start value of the parameter (one effect only).
     #[arg(long)]
     start: Option<f64>,
     /// Start from this diagnosis' estimate of the effect (a diagnose.json); without --start
@@ -335,6 +336,10 @@ struct CalibrateArgs {
     /// with): the error is their mean, the interval comes from their spread.
     #[arg(long, default_value_t = sheardem::lab::calibrate::DEFAULT_PACKINGS)]
     packings: usize,
+    /// Passes over the effects of a joint calibration (two `--with` or more), one turn an
+    /// effect each.
+    #[arg(long, default_value_t = 2)]
+    passes: usize,
 }
 
 /// Arguments of `sheardem report`.
@@ -460,7 +465,7 @@ fn pool(n: Option<usize>) -> Result<rayon::ThreadPool> {
 }
 
 mod commands;
-use commands::{lab, run, study, tools, validate};
+use commands::{joint, lab, run, study, tools, validate};
 
 fn dispatch(cli: Cli) -> Result<()> {
     match cli.command {
@@ -469,6 +474,7 @@ fn dispatch(cli: Cli) -> Result<()> {
         Command::Synth(a) => lab::synth(a),
         Command::Compare(a) => lab::compare(a),
         Command::Diagnose(a) => lab::diagnose(a),
+        Command::Calibrate(a) if a.with.len() > 1 => joint::calibrate(a),
         Command::Calibrate(a) => lab::calibrate(a),
         Command::Report(a) => tools::report(a),
         Command::Effects(a) => tools::effects(a),

@@ -549,3 +549,121 @@ fn the_loop_from_the_command_line_finds_the_friction_schedule_in_the_wide_box() 
     assert!((bars["data-y-max"].parse::<f64>().unwrap() - explained).abs() < 1e-9);
     crate::report::check_in_browser(&out.join("report.html"), figs.len());
 }
+
+/// Two effects hidden at once, fitted at once: `calibrate --with device_friction --with
+/// vertical_compliance` calibrates the first alone, then the second on top of the first's
+/// fit (sharing the model's consolidated specimens, both acting only in shear), writes
+/// both into the calibrated scenario, and brings the ensemble's error down by more than
+/// either turn alone; the same effect twice, or `--start` for two, is refused before any
+/// run.
+#[test]
+fn two_effects_are_calibrated_together_each_on_top_of_the_other() {
+    let t = tmp();
+    let sc = "scenarios/quick/shear_box/lab-box.toml";
+    let lab = t.path().join("lab.csv");
+    sheardem_ok(&[
+        "synth",
+        sc,
+        "--out",
+        lab.to_str().unwrap(),
+        "--set",
+        "effects.device_friction.force_n=1000",
+        "--set",
+        "effects.vertical_compliance.stiffness_n_m=2.5e7",
+        "--noise",
+        "0.015",
+        "--points",
+        "120",
+        "--quiet",
+    ]);
+    let out = t.path().join("cal");
+    let o = out.to_str().unwrap();
+    let lab = lab.to_str().unwrap();
+    let base = ["calibrate", sc, "--measured", lab, "--out", o];
+    let twice = [&base[..], &["--with", "cap_glue", "--with", "cap_glue"]].concat();
+    expect_error(&twice, "--with cap_glue is given twice");
+    let start = [
+        &base[..],
+        &[
+            "--with",
+            "cap_glue",
+            "--with",
+            "device_friction",
+            "--start",
+            "1",
+        ],
+    ]
+    .concat();
+    expect_error(&start, "--start with 2 effects");
+    assert!(!out.exists(), "a refused calibration made {o}");
+    let args = [
+        &base[..],
+        &[
+            "--with",
+            "device_friction",
+            "--with",
+            "vertical_compliance",
+            "--passes",
+            "1",
+            "--iterations",
+            "3",
+            "--batch",
+            "3",
+            "--packings",
+            "2",
+            "--json",
+            "--quiet",
+        ],
+    ]
+    .concat();
+    let j: serde_json::Value = serde_json::from_str(&sheardem_ok(&args)).unwrap();
+    let turns = j["turns"].as_array().unwrap();
+    assert_eq!(turns.len(), 2, "{j}");
+    let fitted = |k: &str| j["params"][k].as_f64().unwrap();
+    let (force, stiffness) = (
+        fitted("device_friction.force_n"),
+        fitted("vertical_compliance.stiffness_n_m"),
+    );
+    assert!(force > 0.0 && stiffness > 0.0, "{j}");
+    // the first turn alone, the second on top of the first's fit
+    assert!(turns[0]["on_top_of"].as_array().unwrap().is_empty());
+    let on_top: Vec<&str> = turns[1]["on_top_of"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        on_top,
+        [format!("effects.device_friction.force_n={force:e}")]
+    );
+    let (before, after) = (
+        j["error_before"].as_f64().unwrap(),
+        j["error_after"].as_f64().unwrap(),
+    );
+    let first = turns[0]["calibration"]["error_after"].as_f64().unwrap();
+    assert!(
+        after < first && first < before,
+        "{before} -> {first} -> {after}"
+    );
+    assert!(after < 0.5 * before, "{before} -> {after}");
+    assert_eq!(
+        turns[1]["calibration"]["error_before"].as_f64(),
+        Some(first),
+        "the second turn starts where the first ended"
+    );
+    // the second turn sheared the model's specimens, saved into its own folder
+    assert!(out
+        .join("joint-1-vertical_compliance/checkpoints/consolidated.ckpt")
+        .is_file());
+    let toml = std::fs::read_to_string(out.join("calibrated.toml")).unwrap();
+    assert!(
+        toml.contains("[effects.device_friction]")
+            && toml.contains("[effects.vertical_compliance]"),
+        "{toml}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("calibrate.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["params"], j["params"]);
+}

@@ -190,7 +190,12 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         iterations,
         batch,
         packings,
+        passes: _,
     } = args;
+    let with = with
+        .into_iter()
+        .next()
+        .context("--with names the effect to calibrate")?;
     let json = lab.voice.json;
     let study = study(&lab, "calibrate")?;
     let start = start_value(&with, start, from.as_deref(), &study.work, json)?;
@@ -223,7 +228,20 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         serde_json::to_string_pretty(&c)?.as_bytes(),
     )?;
     let calibrated = study.work.join("calibrated.toml");
-    write_calibrated(&lab.model.scenario, &lab.model.set, &c, &calibrated)?;
+    let header = format!(
+        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
+        lab.model.scenario.display(),
+        c.effect,
+        c.error_before,
+        c.error_after
+    );
+    write_calibrated(
+        &lab.model.scenario,
+        &lab.model.set,
+        &[(c.effect.clone(), c.params.clone())],
+        &header,
+        &calibrated,
+    )?;
     if json {
         println!("{}", serde_json::to_string(&c)?);
     } else {
@@ -256,7 +274,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
 
 /// Where the search starts: `--start`, or the estimate of `effect` in a diagnosis (`--from`
 /// FILE, or the `diagnose.json` of a diagnosis made into the same output directory).
-fn start_value(
+pub(crate) fn start_value(
     effect: &str,
     start: Option<f64>,
     from: Option<&Path>,
@@ -324,7 +342,7 @@ pub(crate) fn study(lab: &Lab, what: &str) -> Result<sheardem::lab::probe::Study
 /// The study of the scenario with effects named by a diagnosis added (`added`, as `--set`
 /// overrides after the user's), in `dir`: on `base`'s consolidated specimens where the
 /// effects act only during shear.
-fn study_on_top(
+pub(crate) fn study_on_top(
     lab: &Lab,
     base: &sheardem::lab::probe::Study,
     added: &[String],
@@ -371,12 +389,14 @@ fn study_in(
     Ok(study.with_executor(executor, Some(source)))
 }
 
-/// The scenario with its `--set` overrides and the calibrated effect, as a file the next run
-/// starts from (a TST table is referred to by its absolute path, so the file works anywhere).
+/// The scenario with its `--set` overrides and the calibrated effects (each with its
+/// parameters), under `header`, as a file the next run starts from (a TST table is referred
+/// to by its absolute path, so the file works anywhere).
 pub(crate) fn write_calibrated(
     scenario: &Path,
     set: &[String],
-    c: &sheardem::lab::calibrate::Calibration,
+    effects: &[(String, std::collections::BTreeMap<String, f64>)],
+    header: &str,
     out: &Path,
 ) -> Result<()> {
     let text = std::fs::read_to_string(scenario)?;
@@ -386,11 +406,13 @@ pub(crate) fn write_calibrated(
         sheardem::scenario::apply_override(&mut table, o)?;
     }
     let catalogue = sheardem::effects::builtin();
-    let info = catalogue
-        .info(&c.effect)
-        .with_context(|| format!("unknown effect `{}`", c.effect))?;
-    for o in info.scenario_overrides(&c.params) {
-        sheardem::scenario::apply_override(&mut table, &o)?;
+    for (effect, params) in effects {
+        let info = catalogue
+            .info(effect)
+            .with_context(|| format!("unknown effect `{effect}`"))?;
+        for o in info.scenario_overrides(params) {
+            sheardem::scenario::apply_override(&mut table, &o)?;
+        }
     }
     let tst = table
         .get("specimen")
@@ -406,13 +428,7 @@ pub(crate) fn write_calibrated(
             &format!("specimen.tst_table=\"{}\"", abs.display()),
         )?;
     }
-    let header = format!(
-        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
-        scenario.display(),
-        c.effect,
-        c.error_before,
-        c.error_after
-    );
-    let text = header + &toml::to_string(&table).context("cannot write the calibrated scenario")?;
+    let text = header.to_string()
+        + &toml::to_string(&table).context("cannot write the calibrated scenario")?;
     Ok(sheardem::output::write_atomic(out, text.as_bytes())?)
 }

@@ -433,7 +433,7 @@ fn to_lower(p: &Param, log: bool) -> f64 {
 
 /// The effect `--with` names, checked: known, not already in the scenario, at most one
 /// parameter.
-fn calibrated_effect(study: &Study, effect: &str) -> Result<EffectInfo> {
+pub(super) fn calibrated_effect(study: &Study, effect: &str) -> Result<EffectInfo> {
     let Some(info) = study.catalogue.info(effect).cloned() else {
         let names: Vec<&str> = study.catalogue.infos().map(|i| i.name).collect();
         bail!(

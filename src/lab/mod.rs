@@ -13,7 +13,8 @@
 //!   (`on_top`: its study, on the first one's specimens where the effects act in shear);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
 //! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
-//!   (`student`: the t quantiles behind it and the ensemble's paired test);
+//!   (`student`: the t quantiles behind it and the ensemble's paired test); [`joint`]: two
+//!   or more effects, each in turn on top of the others;
 //! - [`sweep`]: one scenario over a product of key values and packing seeds;
 //! - [`executor`]: where a study's runs go (this machine, or Slurm), with [`slurm`] (a
 //!   round of runs as one job array) and [`task`] (what one array task does).
@@ -22,6 +23,7 @@ pub mod compare;
 pub mod diagnose;
 pub mod ensemble;
 pub mod executor;
+pub mod joint;
 pub mod measured;
 mod on_top;
 pub mod parabola;

@@ -244,6 +244,16 @@ fn hidden_effects_are_ranked_first_and_recovered() {
         check_ensemble(d);
     }
     let named: Vec<&str> = w.named.iter().map(|n| n.effect.as_str()).collect();
+    // a step probes nothing a step before it named, a knob (a scenario key) included
+    for (k, d) in w.on_top.iter().enumerate() {
+        let again: Vec<&str> = d
+            .ranking
+            .iter()
+            .map(|r| r.effect.as_str())
+            .filter(|e| named[..=k].contains(e))
+            .collect();
+        assert!(again.is_empty(), "step {} probed {again:?} again", k + 2);
+    }
     table.push(format!(
         "two at once ({} {:.4e} and {} {:.4e}): {}",
         two[0].0.effect, two[0].1, two[1].0.effect, two[1].1, w.verdict

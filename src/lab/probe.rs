@@ -72,6 +72,9 @@ pub struct Study {
     pub(super) source: Option<StudySource>,
     /// What the cluster did: jobs submitted and tasks submitted again.
     pub(super) cluster: Arc<Mutex<ClusterLog>>,
+    /// Effects the model has through its keys rather than its `[effects]` (a knob an earlier
+    /// step of a diagnosis named, at its estimate): a diagnosis does not probe them again.
+    pub named: Vec<String>,
 }
 
 /// What a study's runs on a cluster went through.
@@ -226,6 +229,7 @@ impl Study {
             executor: Executor::Local,
             source: None,
             cluster: Arc::new(Mutex::new(ClusterLog::default())),
+            named: Vec::new(),
         }
     }
 
@@ -271,6 +275,7 @@ impl Study {
             executor: Executor::Local,
             source: None,
             cluster: Arc::clone(&self.cluster),
+            named: self.named.clone(),
         })
     }
 
@@ -279,9 +284,16 @@ impl Study {
         self.catalogue.from_scenario(&sc.effects)
     }
 
-    /// Names of the effects the scenario already has.
+    /// Names of the effects the model already has: its scenario's `[effects]` and those
+    /// [`Study::named`].
     pub fn present(&self) -> Vec<String> {
-        self.scenario.effects.keys().cloned().collect()
+        let mut v: Vec<String> = self.scenario.effects.keys().cloned().collect();
+        for n in &self.named {
+            if !v.contains(n) {
+                v.push(n.clone());
+            }
+        }
+        v
     }
 
     /// Run with `effect` (None: the scenario as it is) at `params`, in sub-folder `tag`.

@@ -74,8 +74,9 @@ pub fn go_on(
     loop {
         let d = steps.last().unwrap_or(first);
         let Some(r) = claimed(d) else { break };
-        // a knob lives in the scenario's keys, not its [effects], so the next step probes it
-        // again: naming it twice revises its estimate and names nothing new
+        // each step's study is told what the steps before named (a knob lives in the
+        // scenario's keys, not its [effects]), so it probes none of them again; one named
+        // twice would revise its estimate and name nothing new
         if named.iter().any(|n| n.effect == r.effect) {
             break;
         }
@@ -96,8 +97,9 @@ pub fn go_on(
         }
         overrides.extend(added);
         let folder = format!("on-top-of-{}", names(&named).replace(" and ", "+"));
-        let next = on_top(&overrides, &folder)
+        let mut next = on_top(&overrides, &folder)
             .with_context(|| format!("the model with {}", names(&named)))?;
+        next.named = named.iter().map(|n| n.effect.clone()).collect();
         steps.push(
             diagnose(&next)
                 .with_context(|| format!("the diagnosis on top of {}", names(&named)))?,

@@ -1,5 +1,5 @@
 //! `sheardem calibrate --with A --with B`: effects fitted together.
-use super::lab::{start_value, study, study_on_top, write_calibrated};
+use super::lab::{print_point, start_value, study, study_on_top, write_calibration};
 use crate::*;
 use anyhow::{bail, Result};
 
@@ -47,53 +47,18 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         on_top,
         |effect, it| {
             if !json {
-                let p: Vec<String> = it
-                    .params
-                    .iter()
-                    .map(|(k, v)| format!("{effect}.{k} = {v:.4}"))
-                    .collect();
-                let label = if p.is_empty() {
-                    format!("{effect} (as it is, or on)")
-                } else {
-                    p.join(", ")
-                };
-                match &it.failed {
-                    Some(why) => println!("  {label:<34} failed: {why}"),
-                    None => println!("  {label:<34} error {:.4}", it.error),
-                }
+                let none = format!("{effect} (as it is, or on)");
+                print_point(it, &format!("{effect}."), &none);
             }
         },
     )?;
-    sheardem::output::write_atomic(
-        &study.work.join("calibrate.json"),
-        serde_json::to_string_pretty(&j)?.as_bytes(),
-    )?;
-    let calibrated = study.work.join("calibrated.toml");
-    let header = format!(
-        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
-        lab.model.scenario.display(),
-        with.join(" --with "),
-        j.error_before,
-        j.error_after
-    );
-    let fitted: Vec<(String, std::collections::BTreeMap<String, f64>)> = with
-        .iter()
-        .map(|e| {
-            let last = j
-                .turns
-                .iter()
-                .rev()
-                .find(|t| &t.calibration.effect == e)
-                .expect("every effect had its turn");
-            (e.clone(), last.calibration.params.clone())
-        })
-        .collect();
-    write_calibrated(
-        &lab.model.scenario,
-        &lab.model.set,
+    let fitted = j.fitted();
+    let calibrated = write_calibration(
+        &lab,
+        &study.work,
+        &j,
         &fitted,
-        &header,
-        &calibrated,
+        (j.error_before, j.error_after),
     )?;
     if json {
         println!("{}", serde_json::to_string(&j)?);

@@ -207,40 +207,15 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
     };
     let c = sheardem::lab::calibrate::calibrate_with(&study, &with, options, |it| {
         if !json {
-            let p: Vec<String> = it
-                .params
-                .iter()
-                .map(|(k, v)| format!("{k} = {v:.4}"))
-                .collect();
-            let label = if p.is_empty() {
-                "(as it is)".to_string()
-            } else {
-                p.join(", ")
-            };
-            match &it.failed {
-                Some(why) => println!("  {label:<30} failed: {why}"),
-                None => println!("  {label:<30} error {:.4}", it.error),
-            }
+            print_point(it, "", "(as it is)");
         }
     })?;
-    sheardem::output::write_atomic(
-        &study.work.join("calibrate.json"),
-        serde_json::to_string_pretty(&c)?.as_bytes(),
-    )?;
-    let calibrated = study.work.join("calibrated.toml");
-    let header = format!(
-        "# {} calibrated by `sheardem calibrate --with {}` (error {:.4} -> {:.4}).\n",
-        lab.model.scenario.display(),
-        c.effect,
-        c.error_before,
-        c.error_after
-    );
-    write_calibrated(
-        &lab.model.scenario,
-        &lab.model.set,
+    let calibrated = write_calibration(
+        &lab,
+        &study.work,
+        &c,
         &[(c.effect.clone(), c.params.clone())],
-        &header,
-        &calibrated,
+        (c.error_before, c.error_after),
     )?;
     if json {
         println!("{}", serde_json::to_string(&c)?);
@@ -270,6 +245,25 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// One line of a calibration's progress: the point's parameters (each name after `prefix`;
+/// `none` when it has none) and its error, or why it failed.
+pub(crate) fn print_point(it: &sheardem::lab::calibrate::Iteration, prefix: &str, none: &str) {
+    let p: Vec<String> = it
+        .params
+        .iter()
+        .map(|(k, v)| format!("{prefix}{k} = {v:.4}"))
+        .collect();
+    let label = if p.is_empty() {
+        none.to_string()
+    } else {
+        p.join(", ")
+    };
+    match &it.failed {
+        Some(why) => println!("  {label:<30} failed: {why}"),
+        None => println!("  {label:<30} error {:.4}", it.error),
+    }
 }
 
 /// Where the search starts: `--start`, or the estimate of `effect` in a diagnosis (`--from`
@@ -389,10 +383,40 @@ fn study_in(
     Ok(study.with_executor(executor, Some(source)))
 }
 
+/// A calibration's files in `work`: `calibrate.json` (`result`) and `calibrated.toml`, the
+/// scenario with the fitted `effects`, whose errors went `before -> after`; the latter's path.
+pub(crate) fn write_calibration(
+    lab: &Lab,
+    work: &Path,
+    result: &impl serde::Serialize,
+    effects: &[(String, std::collections::BTreeMap<String, f64>)],
+    (before, after): (f64, f64),
+) -> Result<PathBuf> {
+    sheardem::output::write_atomic(
+        &work.join("calibrate.json"),
+        serde_json::to_string_pretty(result)?.as_bytes(),
+    )?;
+    let names: Vec<&str> = effects.iter().map(|e| e.0.as_str()).collect();
+    let header = format!(
+        "# {} calibrated by `sheardem calibrate --with {}` (error {before:.4} -> {after:.4}).\n",
+        lab.model.scenario.display(),
+        names.join(" --with "),
+    );
+    let calibrated = work.join("calibrated.toml");
+    write_calibrated(
+        &lab.model.scenario,
+        &lab.model.set,
+        effects,
+        &header,
+        &calibrated,
+    )?;
+    Ok(calibrated)
+}
+
 /// The scenario with its `--set` overrides and the calibrated effects (each with its
 /// parameters), under `header`, as a file the next run starts from (a TST table is referred
 /// to by its absolute path, so the file works anywhere).
-pub(crate) fn write_calibrated(
+fn write_calibrated(
     scenario: &Path,
     set: &[String],
     effects: &[(String, std::collections::BTreeMap<String, f64>)],

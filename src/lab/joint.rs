@@ -46,6 +46,24 @@ pub struct Joint {
     pub turns: Vec<Turn>,
 }
 
+impl Joint {
+    /// Each effect with its parameters as its last turn fitted them, in the order given.
+    pub fn fitted(&self) -> Vec<(String, BTreeMap<String, f64>)> {
+        self.effects
+            .iter()
+            .map(|e| {
+                let last = self
+                    .turns
+                    .iter()
+                    .rev()
+                    .find(|t| &t.calibration.effect == e)
+                    .expect("every effect has its turn");
+                (e.clone(), last.calibration.params.clone())
+            })
+            .collect()
+    }
+}
+
 /// Calibrate `effects` together in `passes` passes of one turn each; `starts[i]` is effect
 /// i's starting value (a diagnosis' estimate), `on_top(keys, folder)` makes the study of the
 /// model with `keys` added in the sub-folder `folder`, and `report(effect, it)` is called
@@ -106,16 +124,13 @@ pub fn calibrate_joint(
     };
     let mut params = BTreeMap::new();
     let mut interval = BTreeMap::new();
-    for (effect, v) in effects.iter().zip(&value) {
-        params.extend(qualified(
-            effect,
-            v.as_ref().expect("every effect had its turn"),
-        ));
+    for effect in effects {
         let own = turns
             .iter()
             .rev()
             .find(|t| &t.calibration.effect == effect)
-            .expect("its turn");
+            .expect("every effect had its turn");
+        params.extend(qualified(effect, &own.calibration.params));
         for (k, iv) in &own.calibration.interval {
             interval.insert(format!("{effect}.{k}"), *iv);
         }

@@ -19,7 +19,8 @@ pub struct WallId(pub u16);
 pub struct Wall {
     /// Name used in outputs (`wall:NAME`).
     pub name: String,
-    /// Collision shape, in the wall's frame.
+    /// Collision shape, in the wall's frame; fixed when the wall is made (its kind is
+    /// resolved from it then), so a wall of another shape is a new wall.
     pub shape: SharedShape,
     /// Pose of the wall frame in the world.
     pub pose: Pose,

@@ -36,9 +36,9 @@ pub struct Joint {
     pub error_before: f64,
     /// Mean error over the ensemble with every effect at its fitted value.
     pub error_after: f64,
-    /// The same on the model's packing alone.
+    /// Error of the scenario as it is on the model's packing alone.
     pub model_error_before: f64,
-    /// The same on the model's packing alone.
+    /// Error with every effect at its fitted value on the model's packing alone.
     pub model_error_after: f64,
     /// The ensemble's packing seeds (the model's first).
     pub packings: Vec<u64>,
@@ -51,17 +51,19 @@ impl Joint {
     pub fn fitted(&self) -> Vec<(String, BTreeMap<String, f64>)> {
         self.effects
             .iter()
-            .map(|e| {
-                let last = self
-                    .turns
-                    .iter()
-                    .rev()
-                    .find(|t| &t.calibration.effect == e)
-                    .expect("every effect has its turn");
-                (e.clone(), last.calibration.params.clone())
-            })
+            .map(|e| (e.clone(), last_turn(&self.turns, e).params.clone()))
             .collect()
     }
+}
+
+/// The calibration of `effect`'s last turn.
+fn last_turn<'a>(turns: &'a [Turn], effect: &str) -> &'a Calibration {
+    &turns
+        .iter()
+        .rev()
+        .find(|t| t.calibration.effect == effect)
+        .expect("every effect has its turn")
+        .calibration
 }
 
 /// Calibrate `effects` together in `passes` passes of one turn each; `starts[i]` is effect
@@ -117,21 +119,15 @@ pub fn calibrate_joint(
     }
     let before = as_it_is(study, &turns)?;
     let last = &turns.last().expect("one turn at least").calibration;
-    let qualified = |effect: &str, m: &BTreeMap<String, f64>| -> Vec<(String, f64)> {
-        m.iter()
-            .map(|(k, v)| (format!("{effect}.{k}"), *v))
-            .collect()
-    };
+    // each effect at its last turn's fit, with that turn's interval (the others held)
     let mut params = BTreeMap::new();
     let mut interval = BTreeMap::new();
     for effect in effects {
-        let own = turns
-            .iter()
-            .rev()
-            .find(|t| &t.calibration.effect == effect)
-            .expect("every effect had its turn");
-        params.extend(qualified(effect, &own.calibration.params));
-        for (k, iv) in &own.calibration.interval {
+        let own = last_turn(&turns, effect);
+        for (k, v) in &own.params {
+            params.insert(format!("{effect}.{k}"), *v);
+        }
+        for (k, iv) in &own.interval {
             interval.insert(format!("{effect}.{k}"), *iv);
         }
     }

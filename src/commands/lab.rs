@@ -267,7 +267,8 @@ pub(crate) fn print_point(it: &sheardem::lab::calibrate::Iteration, prefix: &str
 }
 
 /// Where the search starts: `--start`, or the estimate of `effect` in a diagnosis (`--from`
-/// FILE, or the `diagnose.json` of a diagnosis made into the same output directory).
+/// FILE, or the `diagnose.json` of a diagnosis made into the same output directory; see
+/// [`diagnosed`]).
 pub(crate) fn start_value(
     effect: &str,
     start: Option<f64>,
@@ -292,7 +293,7 @@ pub(crate) fn start_value(
     let ranking = d["ranking"]
         .as_array()
         .with_context(|| format!("{}: not a diagnose.json (no ranking)", file.display()))?;
-    let Some(entry) = ranking.iter().find(|r| r["effect"] == effect) else {
+    let Some(entry) = diagnosed(&d, ranking, effect) else {
         if explicit {
             bail!(
                 "--from {}: the diagnosis did not probe {effect}",
@@ -312,6 +313,18 @@ pub(crate) fn start_value(
         );
     }
     Ok(value)
+}
+
+/// The entry of `effect` in a diagnosis `d` (its `ranking`): where a step of `--effects N`
+/// named it, that step's (estimated there on top of the effects named before it, as a joint
+/// calibration fits it), else the first diagnosis' ranking's.
+fn diagnosed<'a>(
+    d: &'a serde_json::Value,
+    ranking: &'a [serde_json::Value],
+    effect: &str,
+) -> Option<&'a serde_json::Value> {
+    let named = d["stepwise"]["named"].as_array().into_iter().flatten();
+    named.chain(ranking).find(|r| r["effect"] == effect)
 }
 
 /// Load a scenario and measurements and consolidate the model once.
@@ -455,4 +468,35 @@ fn write_calibrated(
     let text = header.to_string()
         + &toml::to_string(&table).context("cannot write the calibrated scenario")?;
     Ok(sheardem::output::write_atomic(out, text.as_bytes())?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::diagnosed;
+
+    #[test]
+    fn a_start_is_the_estimate_of_the_step_that_named_the_effect() {
+        let d = serde_json::json!({
+            "ranking": [
+                {"effect": "a", "estimate": {"k": 1.0}},
+                {"effect": "b", "estimate": {"x": 657.0}},
+            ],
+            "stepwise": {"named": [
+                {"effect": "a", "estimate": {"k": 1.5}},
+                {"effect": "b", "estimate": {"x": 1028.0}},
+            ]},
+        });
+        let ranking = d["ranking"].as_array().unwrap();
+        let est = |e: &str| diagnosed(&d, ranking, e).map(|r| r["estimate"].clone());
+        assert_eq!(est("b"), Some(serde_json::json!({"x": 1028.0})));
+        assert_eq!(est("a"), Some(serde_json::json!({"k": 1.5})));
+        // a diagnosis of one effect: its ranking
+        let one = serde_json::json!({"ranking": [{"effect": "b", "estimate": {"x": 657.0}}]});
+        let r1 = one["ranking"].as_array().unwrap();
+        assert_eq!(
+            diagnosed(&one, r1, "b").map(|r| r["estimate"]["x"].as_f64()),
+            Some(Some(657.0))
+        );
+        assert!(diagnosed(&one, r1, "c").is_none());
+    }
 }

@@ -7,7 +7,10 @@
 //! differ by the effect only), and are ranked by how likely the measurements are as one more
 //! packing of each: the log predictive density of the data under the candidate's ensemble
 //! (`spread::log_density`), which charges both for a mean far from the data and for a spread
-//! wide enough to cover anything. Two candidates whose densities differ by less than their
+//! wide enough to cover anything. The density rewards a spread that covers data no candidate
+//! comes near, so a candidate ranks first only if it also lowers the error of the scenario
+//! as it is on the same packings beyond what they allow (the paired t-test), where another
+//! does. Two candidates whose densities differ by less than their
 //! jackknife over the packings allows (one-sided, 90 %) cannot be told apart on those
 //! packings; the ensemble then grows, two packings a round (every judged candidate and the
 //! scenario as it is on each) up to [`MAX_PACKINGS`], so that its size follows the scatter:
@@ -19,7 +22,7 @@ use super::compare::Comparison;
 use super::probe::{Scored, Study, StudyRun};
 use super::ranking::{FailedRun, Ranked};
 use super::spread;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// How many of the best candidates the ensemble judges.
 pub const JUDGED: usize = 3;
@@ -73,6 +76,14 @@ impl Members {
             .iter()
             .map(|(&i, c)| (i, c.iter().map(|x| x.error).collect()))
             .collect()
+    }
+
+    /// The judged candidates that improve on the scenario as it is ([`improving`]).
+    fn improving(&self) -> BTreeSet<usize> {
+        improving(
+            &self.errors(),
+            &self.base.iter().map(|c| c.error).collect::<Vec<_>>(),
+        )
     }
 }
 
@@ -130,10 +141,77 @@ fn standings(m: &Members) -> BTreeMap<usize, Standing> {
     })
 }
 
-/// `among` best first by their standing.
-fn by_standing(s: &BTreeMap<usize, Standing>, among: &[usize]) -> Vec<usize> {
+/// The judged candidates (their `errors`, packing by packing) whose errors lie below the scenario's as it is on the same packings
+/// (`base`) by more than the packings allow (the paired t-test, one-sided 90 %); every candidate where
+/// the test cannot be made (fewer than two packings, or not the baseline's).
+///
+/// The density alone can put first a candidate whose packings disagree so much that their
+/// spread covers the data, though it lowers the error on some packings and raises it on
+/// others: the measurements are then likely under it only because nothing is unlikely under
+/// it. Such a candidate does not show the data one more packing of it; it shows the packings
+/// too unsettled by it to say. So a candidate ranks first only if it improves on the scenario
+/// as it is, packing by packing, where any other does.
+fn improving(errors: &Errors, base: &[f64]) -> BTreeSet<usize> {
+    errors
+        .iter()
+        .filter(|(_, e)| improves(e, base))
+        .map(|(&i, _)| i)
+        .collect()
+}
+
+/// Whether a candidate's `errors` on the ensemble's packings lie below the scenario's as it
+/// is (`base`, the same packings in the same order) by more than the packings allow (the
+/// paired t-test, one-sided 90 %); true where the test cannot be made (fewer than two
+/// packings, or not the baseline's).
+pub fn improves(errors: &[f64], base: &[f64]) -> bool {
+    errors.len() != base.len()
+        || errors.len() < 2
+        || apart(&Standing::of_errors(errors), &Standing::of_errors(base))
+}
+
+/// Whether the ensemble bears out candidate `r` against the scenario as it is (`judged`): its
+/// errors below the scenario's packing by packing beyond what the packings allow
+/// ([`improving`], where that test can be made), and its log density above the scenario's
+/// where the data lie inside its spread. Further out ([`spread::OUTSIDE`]) something else is
+/// missing too: a candidate that is part of the answer then misses by what is still missing,
+/// and its packings, agreeing with each other, make the data less likely than the scenario's
+/// wider spread does, so its density is no evidence against it.
+pub fn borne_out(r: &Ranked, judged: &Judged) -> bool {
+    not_borne_out(r, judged).is_none()
+}
+
+/// Why the ensemble does not bear out candidate `r` ([`borne_out`]), in words; `None` where
+/// it does.
+pub fn not_borne_out(r: &Ranked, judged: &Judged) -> Option<String> {
+    if !improves(&r.ensemble_errors, &judged.baseline_errors) {
+        return Some(format!(
+            "its errors on the {} packings are not lower than the scenario's as it is beyond what the packings allow",
+            r.ensemble_errors.len()
+        ));
+    }
+    let inside = r.spread_misfit.is_none_or(|z| z <= spread::OUTSIDE);
+    match (r.log_density, judged.baseline_log_density) {
+        (Some(l), Some(l0)) if inside && l <= l0 => Some(format!(
+            "the data lie inside its spread, yet are no more likely under it than under the scenario as it is (log density {l0:.2} -> {l:.2})"
+        )),
+        _ => None,
+    }
+}
+
+/// `among` best first: those that improve on the scenario as it is (see [`improving`]) by
+/// their standing, then the rest by theirs.
+fn by_standing(
+    s: &BTreeMap<usize, Standing>,
+    improve: &BTreeSet<usize>,
+    among: &[usize],
+) -> Vec<usize> {
     let mut order: Vec<usize> = among.to_vec();
-    order.sort_by(|a, b| s[b].value.total_cmp(&s[a].value));
+    order.sort_by(|a, b| {
+        improve
+            .contains(b)
+            .cmp(&improve.contains(a))
+            .then(s[b].value.total_cmp(&s[a].value))
+    });
     order
 }
 
@@ -141,7 +219,7 @@ fn by_standing(s: &BTreeMap<usize, Standing>, among: &[usize]) -> Vec<usize> {
 /// on every packing of the ensemble (`seeds`, beside the model's; `baseline` is the scenario
 /// as it is on the model's packing and then on each of them), grow the ensemble while the
 /// best cannot be told from another (every judged candidate on each packing added), and
-/// rank them first by their mean error, their share recomputed on the ensemble's means. A
+/// rank them first ([`by_standing`]), their share recomputed on the ensemble's means. A
 /// candidate whose run fails on a first packing keeps its place from the model's packing; a
 /// packing added later on which a run fails is left out; each failure is reported.
 pub fn judge(
@@ -177,7 +255,7 @@ pub fn judge(
         .skip(3)
         .filter(|s| !packings.contains(s));
     let all: Vec<usize> = m.candidates.keys().copied().collect();
-    let mut group = contenders(&standings(&m), &all);
+    let mut group = contenders(&standings(&m), &m.improving(), &all);
     for &other in group.iter().skip(1) {
         judged.grew_for.push([
             ranking[group[0]].effect.clone(),
@@ -190,20 +268,25 @@ pub fn judge(
         if !grow(study, ranking, &mut fresh, &mut judged, &mut m, failed) {
             break;
         }
-        group = contenders(&standings(&m), &all);
+        group = contenders(&standings(&m), &m.improving(), &all);
     }
     let errors = m.errors();
     let standing = standings(&m);
+    let improve = m.improving();
     judged.baseline_errors = m.base.iter().map(|c| c.error).collect();
     let base: Vec<&Comparison> = m.base.iter().collect();
     judged.baseline_spread_misfit = spread::misfit(&base);
     judged.baseline_log_density = spread::log_density(&base);
     score(ranking, &m, &errors, &judged, scatter);
     // the judged candidates first, by their standing; the rest as they were
-    let order = by_standing(&standing, &all);
-    // pairs the ensemble cannot tell apart: each against the best
+    let order = by_standing(&standing, &improve, &all);
+    // pairs the ensemble cannot tell apart: each against the best, among those that improve
+    // on the scenario as it is where the best does
     if let Some(&best) = order.first() {
         for &other in order.iter().skip(1) {
+            if improve.contains(&best) && !improve.contains(&other) {
+                break;
+            }
             if !apart(&standing[&best], &standing[&other]) {
                 judged
                     .undecided
@@ -254,15 +337,27 @@ fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, judged: &Judged, 
     }
 }
 
-/// Among candidates `among`, the best by its standing and those the packings cannot tell
-/// from it; the best alone when every other is apart.
-fn contenders(s: &BTreeMap<usize, Standing>, among: &[usize]) -> Vec<usize> {
-    let order = by_standing(s, among);
+/// Among candidates `among`, the best (see [`by_standing`]) and those the packings cannot
+/// tell from it: as likely by their standing and, where the best improves on the scenario as
+/// it is, improving too; or not yet shown to improve but ahead of the best by their standing,
+/// which more packings may show to improve. The best alone when every other is apart.
+fn contenders(
+    s: &BTreeMap<usize, Standing>,
+    improve: &BTreeSet<usize>,
+    among: &[usize],
+) -> Vec<usize> {
+    let order = by_standing(s, improve, among);
     let Some(&best) = order.first() else {
         return Vec::new();
     };
     let mut group = vec![best];
-    group.extend(order.iter().skip(1).filter(|o| !apart(&s[&best], &s[o])));
+    group.extend(order.iter().skip(1).filter(|&o| {
+        if improve.contains(&best) && !improve.contains(o) {
+            s[o].value > s[&best].value
+        } else {
+            !apart(&s[&best], &s[o])
+        }
+    }));
     group
 }
 
@@ -383,8 +478,8 @@ fn apart(better: &Standing, worse: &Standing) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::{apart, contenders, Standing};
-    use std::collections::BTreeMap;
+    use super::{apart, by_standing, contenders, improving, Standing};
+    use std::collections::{BTreeMap, BTreeSet};
 
     /// Whether a candidate whose errors are `d` worse, packing by packing, than another's is
     /// apart from it (the paired t-test on the errors).
@@ -437,11 +532,62 @@ mod tests {
         .into_iter()
         .map(|(i, e)| (i, Standing::of_errors(&e)))
         .collect();
-        assert_eq!(contenders(&errors, &[0, 1, 2]), vec![0, 2]);
+        assert_eq!(
+            contenders(&errors, &BTreeSet::new(), &[0, 1, 2]),
+            vec![0, 2]
+        );
         // the best is the lowest mean, whatever the order asked in
-        assert_eq!(contenders(&errors, &[2, 1, 0]), vec![0, 2]);
+        assert_eq!(
+            contenders(&errors, &BTreeSet::new(), &[2, 1, 0]),
+            vec![0, 2]
+        );
         // every other apart: the best alone, and the ensemble stops growing
-        assert_eq!(contenders(&errors, &[0, 1]), vec![0]);
-        assert!(contenders(&errors, &[]).is_empty());
+        assert_eq!(contenders(&errors, &BTreeSet::new(), &[0, 1]), vec![0]);
+        assert!(contenders(&errors, &BTreeSet::new(), &[]).is_empty());
+    }
+
+    #[test]
+    fn a_candidate_that_does_not_improve_on_every_packing_ranks_behind_one_that_does() {
+        // lab-box data with a drive friction and a vertical compliance hidden at once: the
+        // cap rotation lock lowers the error on three packings and raises it on two, its
+        // spread covering the data (log density -1.24); the compliance lowers it on all five
+        // (log density -3.08)
+        let base = [1.127, 1.188, 0.808, 0.965, 1.227];
+        let errors = BTreeMap::from([
+            (0, vec![0.793, 0.267, 1.445, 1.772, 0.219]),
+            (1, vec![0.283, 0.320, 0.346, 0.283, 0.320]),
+            (2, vec![0.462, 0.531, 0.529, 0.582, 0.454]),
+        ]);
+        let improve = improving(&errors, &base);
+        assert_eq!(improve, BTreeSet::from([1, 2]));
+        let density: BTreeMap<usize, Standing> = [(0, -1.24), (1, -3.08), (2, -5.29)]
+            .into_iter()
+            .map(|(i, v)| {
+                let replicates = vec![v; 5];
+                (
+                    i,
+                    Standing {
+                        value: v,
+                        replicates,
+                    },
+                )
+            })
+            .collect();
+        assert_eq!(by_standing(&density, &improve, &[0, 1, 2]), vec![1, 2, 0]);
+        // more packings may yet show the rotation lock to improve: it contends with the best
+        assert_eq!(contenders(&density, &improve, &[0, 1, 2]), vec![1, 0]);
+        // where none improves, or all do, the density alone ranks
+        assert_eq!(
+            by_standing(&density, &BTreeSet::new(), &[0, 1, 2]),
+            vec![0, 1, 2]
+        );
+        // a candidate that lowers the error by a little on every packing improves; one
+        // whose test cannot be made (a packing short) is given the benefit
+        let small = BTreeMap::from([
+            (0, base.iter().map(|e| e - 0.01).collect::<Vec<_>>()),
+            (1, vec![0.5; 4]),
+            (2, base.to_vec()),
+        ]);
+        assert_eq!(improving(&small, &base), BTreeSet::from([0, 1]));
     }
 }

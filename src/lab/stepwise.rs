@@ -5,6 +5,7 @@
 //! baseline is the model with them, on the same packing seeds), so every later effect is
 //! judged by what it adds on top of the earlier ones, on the ensemble, as the first was.
 use super::diagnose::{diagnose, Diagnosis, CLAIM_SHARE};
+use super::ensemble::borne_out;
 use super::probe::Study;
 use super::ranking::Ranked;
 use crate::error::{Context, Result};
@@ -42,20 +43,16 @@ pub struct Stepwise {
 }
 
 /// The candidate a diagnosis names as missing: the first judged, removing at least
-/// [`CLAIM_SHARE`] of an error above the scatter between packings, and raising the log
-/// density of the measurements above the scenario's as it is where the ensemble gives one.
+/// [`CLAIM_SHARE`] of an error above the scatter between packings, and borne out by the
+/// ensemble (`ensemble::borne_out`: lowering the error packing by packing, and raising the
+/// log density of the measurements above the scenario's as it is where they lie inside its
+/// spread).
 pub fn claimed(d: &Diagnosis) -> Option<&Ranked> {
     if d.baseline_error <= d.scatter {
         return None;
     }
     let r = d.ranking.first()?;
-    if r.explained < CLAIM_SHARE {
-        return None;
-    }
-    match (r.log_density, d.ensemble.baseline_log_density) {
-        (Some(l), Some(l0)) if l <= l0 => None,
-        _ => Some(r),
-    }
+    (r.explained >= CLAIM_SHARE && borne_out(r, &d.ensemble)).then_some(r)
 }
 
 /// Go on from `first` (the diagnosis of `study`) for up to `asked` effects in all:
@@ -170,6 +167,17 @@ mod tests {
     use crate::lab::ranking::Ranked;
 
     fn diagnosis(error: f64, scatter: f64, explained: f64, ld: [Option<f64>; 2]) -> Diagnosis {
+        on_packings(error, scatter, explained, ld, vec![0.1; 3], None)
+    }
+
+    fn on_packings(
+        error: f64,
+        scatter: f64,
+        explained: f64,
+        ld: [Option<f64>; 2],
+        errors: Vec<f64>,
+        spread_misfit: Option<f64>,
+    ) -> Diagnosis {
         Diagnosis {
             baseline_error: error,
             scatter,
@@ -179,8 +187,8 @@ mod tests {
                 estimate: Default::default(),
                 why: String::new(),
                 error: error * (1.0 - explained),
-                ensemble_errors: vec![0.1; 3],
-                spread_misfit: None,
+                ensemble_errors: errors,
+                spread_misfit,
                 log_density: ld[1],
             }],
             unexplained: Vec::new(),
@@ -210,6 +218,14 @@ mod tests {
         assert!(claimed(&diagnosis(0.3, 0.1, 0.5, [Some(2.0), Some(1.5)])).is_none());
         // no density (fewer than three packings): the share decides
         assert!(claimed(&diagnosis(0.3, 0.1, 0.5, [None, None])).is_some());
+        // the data far outside the candidate's spread (another effect still missing): its
+        // errors, lower on every packing, decide, not its density
+        let (down, far) = ([Some(2.0), Some(1.5)], Some(7.7));
+        assert!(claimed(&on_packings(0.3, 0.1, 0.5, down, vec![0.1; 3], far)).is_some());
+        // lower on average but higher on one packing: not borne out, whatever its density
+        let erratic = vec![0.05, 0.05, 0.4];
+        assert!(claimed(&on_packings(0.3, 0.1, 0.5, up, erratic.clone(), far)).is_none());
+        assert!(claimed(&on_packings(0.3, 0.1, 0.5, up, erratic, Some(2.0))).is_none());
     }
 
     #[test]

@@ -1,6 +1,6 @@
 //! Diagnose's verdict in words: the effect named, the pair the ensemble cannot tell apart,
 //! data outside every candidate's spread, or the misfit nothing in the catalogue explains.
-use super::ensemble::Judged;
+use super::ensemble::{not_borne_out, Judged};
 use super::probe::Scored;
 use super::ranking::Ranked;
 use super::spread;
@@ -55,6 +55,9 @@ pub(crate) fn verdict(
                     rivals.join(" or ")
                 )
             };
+            if let Some(why) = not_borne_out(r, ensemble) {
+                v.push_str(&format!("; but the ensemble does not bear it out: {why}"));
+            }
             if let Some(why) = outside(r, scatter) {
                 v.push_str(&format!(
                     "; even so the data lie outside every candidate's spread ({why})"

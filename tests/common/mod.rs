@@ -194,9 +194,17 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
                 })
             })
             .collect();
+        // those that lower the error packing by packing first, each group by log density
+        let improve: Vec<bool> = judged
+            .iter()
+            .map(|r| sheardem::lab::ensemble::improves(&r.ensemble_errors, &e.baseline_errors))
+            .collect();
+        let order: Vec<(bool, f64)> = improve.iter().copied().zip(l.iter().copied()).collect();
         assert!(
-            l.windows(2).all(|w| w[0] >= w[1]),
-            "judged not by log density: {l:?}"
+            order
+                .windows(2)
+                .all(|w| (w[0].0 && !w[1].0) || (w[0].0 == w[1].0 && w[0].1 >= w[1].1)),
+            "judged not by (improves, log density): {order:?}"
         );
         assert!(e.baseline_log_density.is_some(), "{e:?}");
     }

@@ -123,6 +123,7 @@ pub fn synthesize(scenario_path: &Path, lab: &Path, truth: f64, noise: f64) -> R
             noise,
             points: 200,
             k: false,
+            rings: false,
         },
         lab,
         Progress::silent(),

@@ -276,6 +276,11 @@ struct SynthArgs {
     /// stresses, as a device with lateral load cells or instrumented rings records it.
     #[arg(long)]
     log_k: bool,
+    /// Log the thin rings' horizontal displacements and heights at the same times (beside
+    /// the CSV as FILE.rings.csv, with noise of the same relative size of the rings' largest
+    /// displacement), as LVDTs on a stacked-ring device's rings record them.
+    #[arg(long)]
+    log_rings: bool,
     /// Overwrite existing files.
     #[arg(long)]
     force: bool,

@@ -81,7 +81,12 @@ impl<'a> Table<'a> {
     }
 }
 
-impl Row<'_> {
+impl<'a> Row<'a> {
+    /// Field `i` as written.
+    pub fn text(&self, i: usize) -> &'a str {
+        self.fields[i]
+    }
+
     /// The finite number in column `i`, called `name` in errors.
     pub fn number(&self, i: usize, name: &str) -> Result<f64> {
         let s = self.fields[i];

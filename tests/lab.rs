@@ -17,6 +17,7 @@ fn curve(scale_tau: impl Fn(f64) -> f64, stress: f64) -> String {
 
 fn measured(text: &str) -> Measured {
     Measured {
+        rings: Vec::new(),
         samples: parse(text).unwrap(),
         meta: Metadata::default(),
     }

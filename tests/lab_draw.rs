@@ -186,6 +186,7 @@ fn one_draw(
         noise,
         points: 200,
         k: false,
+        rings: false,
     };
     sheardem::lab::synth::synthesize(
         load(&set),

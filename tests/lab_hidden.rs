@@ -22,6 +22,7 @@ fn lab_data(
         noise: 0.015,
         points: 200,
         k: false,
+        rings: false,
     };
     synth::synthesize(
         scenario,

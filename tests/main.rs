@@ -12,6 +12,7 @@ mod guard;
 mod lab;
 mod lab_draw;
 mod lab_hidden;
+mod lab_rings;
 mod measure;
 mod protocol;
 mod report;

@@ -19,6 +19,7 @@ fn measured() -> Measured {
         s += &format!("{g},{},{}\n", 40.0 * g / (0.2 + g), 100.0 - 5.0 * g);
     }
     Measured {
+        rings: Vec::new(),
         samples: parse(&s).unwrap(),
         meta: Metadata::default(),
     }

@@ -16,6 +16,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
         noise,
         points,
         log_k,
+        log_rings,
         force,
         voice: Voice { json, quiet },
     } = args;
@@ -27,7 +28,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
     };
     let seed = seed.unwrap_or(s.seed + 1000);
     let scenario_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let (logged, meta) = sheardem::lab::synth::synthesize(
+    let (logged, rings, meta) = sheardem::lab::synth::synthesize(
         *s,
         &scenario_dir,
         &sheardem::effects::builtin(),
@@ -36,6 +37,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
             noise,
             points,
             k: log_k,
+            rings: log_rings,
         },
         &out,
         sheardem::protocol::progress::Progress::new(quiet || json),
@@ -45,6 +47,7 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
             "measured": out,
             "sidecar": sheardem::lab::measured::sidecar(&out),
             "points": logged.len(),
+            "rings": (!rings.is_empty()).then(|| sheardem::lab::rings::beside(&out)),
             "seed": seed,
             "noise": noise,
             "metadata": meta,
@@ -59,6 +62,13 @@ pub(crate) fn synth(args: SynthArgs) -> Result<()> {
         out.display(),
         sheardem::lab::measured::sidecar(&out).display()
     );
+    if !rings.is_empty() {
+        println!(
+            "  {} ring displacements in {}",
+            rings.len(),
+            sheardem::lab::rings::beside(&out).display()
+        );
+    }
     Ok(())
 }
 
@@ -70,8 +80,21 @@ pub(crate) fn compare(args: CompareArgs) -> Result<()> {
     } = args;
     let m = sheardem::lab::measured::read(&measured)?;
     let samples = sheardem::lab::synth::read_run(&simulated)?;
+    let rings = if simulated.is_dir() {
+        sheardem::lab::rings::read_run(&simulated)?
+    } else {
+        Vec::new()
+    };
+    if !m.rings.is_empty() && rings.is_empty() {
+        bail!(
+            "{} has ring displacements, but {} logged no thin rings to compare them with (give the run's folder)",
+            sheardem::lab::rings::beside(&measured).display(),
+            simulated.display()
+        );
+    }
     let s = sheardem::lab::measured::Measured {
         samples,
+        rings,
         meta: m.meta.clone(),
     };
     let c = sheardem::lab::compare::compare(&m, &s);

@@ -7,8 +7,10 @@
 //! 1 % of sigma'_v0 for the stresses and 0.01 for r_u and K. The error is the mean over the
 //! channels compared: dimensionless, independent of units and stress level, 0 for a perfect
 //! match. `compare`, `diagnose` and `calibrate` all use it; measurements without K are
-//! compared on the three channels as before.
+//! compared on the three channels as before. Measured ring displacements add one more
+//! channel, `rings` ([`super::rings`]), where the run logged its thin rings.
 use super::measured::{Measured, Sample};
+use super::rings::{self, RingResidual};
 use serde::Serialize;
 
 /// A channel's name: the three every measured file has, then K, compared where the
@@ -56,6 +58,9 @@ pub struct ChannelErrors {
     /// Lateral stress ratio K, where it was compared.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub k: Option<f64>,
+    /// The thin rings' horizontal displacements, where they were compared.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub rings: Option<f64>,
 }
 
 impl ChannelErrors {
@@ -67,6 +72,9 @@ impl ChannelErrors {
         );
         if let Some(k) = self.k {
             s += &format!(", k {k:.4}");
+        }
+        if let Some(r) = self.rings {
+            s += &format!(", rings {r:.4}");
         }
         s
     }
@@ -91,6 +99,13 @@ pub struct Comparison {
     /// The simulated and measured channels at each compared sample, with its strain.
     #[serde(skip)]
     pub residuals: Vec<(f64, Values, Values)>,
+    /// The simulated and measured ring displacements at each compared ring sample (empty
+    /// where the rings were not compared).
+    #[serde(skip)]
+    pub ring_residuals: Vec<RingResidual>,
+    /// How many ring samples were compared.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub ring_samples_compared: Option<usize>,
 }
 
 fn channel(m: &Measured, s: &Sample, c: usize) -> f64 {
@@ -209,24 +224,49 @@ pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
     if aligned.is_empty() {
         e = [f64::INFINITY; 4];
     }
+    let ring_residuals = if meas.is_cyclic() {
+        Vec::new()
+    } else {
+        rings::align(&meas.rings, &sim.rings)
+    };
+    let e_rings = rings::error(&ring_residuals, rings::scale(&meas.rings));
+    let total = e[..n].iter().sum::<f64>() + e_rings.unwrap_or(0.0);
+    let channels = n + usize::from(e_rings.is_some());
     let features = if meas.is_cyclic() {
         cyclic_features(meas, sim)
     } else {
         monotonic_features(meas, sim)
     };
     Comparison {
-        error: e[..n].iter().sum::<f64>() / n as f64,
+        error: total / channels as f64,
         channels: ChannelErrors {
             tau: e[0],
             sigma_v: e[1],
             ru: e[2],
             k: (n > 3).then_some(e[3]),
+            rings: e_rings,
         },
         features,
-        fails_at: fails_at(&aligned, &sc, n),
+        fails_at: {
+            let mut f = fails_at(&aligned, &sc, n);
+            if let Some((from, to, note)) =
+                rings::fails_at(&ring_residuals, rings::scale(&meas.rings))
+            {
+                f.push(Failure {
+                    channel: "rings".into(),
+                    gamma_from_pct: from,
+                    gamma_to_pct: to,
+                    note,
+                });
+                f.sort_by(|a, b| a.channel.cmp(&b.channel));
+            }
+            f
+        },
         samples_compared: aligned.len(),
         compared: n,
         residuals: aligned,
+        ring_samples_compared: e_rings.map(|_| ring_residuals.len()),
+        ring_residuals,
     }
 }
 
@@ -462,6 +502,7 @@ mod tests {
             })
             .collect();
         Measured {
+            rings: Vec::new(),
             samples,
             meta: Metadata::default(),
         }
@@ -485,5 +526,40 @@ mod tests {
         let without = compare(&series(None), &series(Some(0.6)));
         assert_eq!((without.compared, without.channels.k), (3, None));
         assert!(without.error.abs() < 1e-12);
+    }
+
+    /// Rings led by 0.05 mm over a measured range of 0.5 mm: the ring channel's error is 0.1
+    /// and the error a quarter of it; a cyclic test, or a run without rings, leaves them out.
+    #[test]
+    fn measured_rings_are_one_more_channel() {
+        use crate::lab::rings::RingSample;
+        let rings = |lead: f64| -> Vec<RingSample> {
+            (0..50)
+                .flat_map(|i| (0..2).map(move |r| (i, r)))
+                .map(|(i, r)| RingSample {
+                    time_s: None,
+                    gamma_pct: 0.1 * i as f64,
+                    ring: r,
+                    z_mm: None,
+                    ux_mm: lead + 0.1 * i as f64 * (1.0 + r as f64) / 1.96,
+                })
+                .collect()
+        };
+        let (mut meas, mut sim) = (series(None), series(None));
+        meas.rings = rings(0.05);
+        sim.rings = rings(0.0);
+        let c = compare(&meas, &sim);
+        // the range: ring 1 at 4.9 % less ring 0 at 0, 2 x 4.9 / 1.96 = 5.0 mm; 0.05 / 5 = 0.01
+        let er = 0.05 / 5.0;
+        assert!(
+            (c.channels.rings.unwrap() - er).abs() < 1e-12,
+            "{:?}",
+            c.channels
+        );
+        assert!((c.error - er / 4.0).abs() < 1e-12, "{}", c.error);
+        assert_eq!(c.ring_samples_compared, Some(100));
+        sim.rings.clear();
+        let without = compare(&meas, &sim);
+        assert_eq!((without.channels.rings, without.error), (None, 0.0));
     }
 }

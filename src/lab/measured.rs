@@ -1,6 +1,8 @@
 //! Measured data: CSV with `gamma_pct,tau_kpa,sigma_v_kpa` (required) and `time_s`, `cycle`,
 //! `ru`, `k` (optional), rows in test order, blank lines and `#` comments allowed; an optional
-//! sidecar `FILE.json` with the test's metadata. Bad rows are reported by line number.
+//! sidecar `FILE.json` with the test's metadata, and optional ring displacements
+//! `FILE.rings.csv` ([`super::rings`]). Bad rows are reported by line number.
+use super::rings::{self, RingSample};
 use crate::error::{bail, Context, Result};
 use crate::table::Table;
 use serde::{Deserialize, Serialize};
@@ -47,6 +49,8 @@ pub struct Metadata {
 pub struct Measured {
     /// The samples in test order.
     pub samples: Vec<Sample>,
+    /// Ring displacements at logged strains (empty when none were measured).
+    pub rings: Vec<RingSample>,
     /// Metadata from the sidecar (empty when there is none).
     pub meta: Metadata,
 }
@@ -103,7 +107,18 @@ pub fn read(path: &Path) -> Result<Measured> {
             );
         }
     }
-    let m = Measured { samples, meta };
+    let rings = rings::read_beside(path)?;
+    let m = Measured {
+        samples,
+        rings,
+        meta,
+    };
+    if m.is_cyclic() && !m.rings.is_empty() {
+        bail!(
+            "{}: ring displacements are compared on monotonic tests only (this one is cyclic)",
+            rings::beside(path).display()
+        );
+    }
     if !m.is_cyclic() {
         for w in m.samples.windows(2) {
             if w[1].gamma_pct < w[0].gamma_pct - 1e-12 {
@@ -162,8 +177,9 @@ pub fn parse(text: &str) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
-/// Write samples and their sidecar; a `k` column where every sample has K.
-pub fn write(path: &Path, samples: &[Sample], meta: &Metadata) -> Result<()> {
+/// Write samples and their sidecar, a `k` column where every sample has K, and the ring
+/// displacements beside them where there are any.
+pub fn write(path: &Path, samples: &[Sample], rings: &[RingSample], meta: &Metadata) -> Result<()> {
     let with_k = samples.iter().all(|x| x.k.is_some());
     let mut s = String::from("time_s,cycle,gamma_pct,tau_kpa,sigma_v_kpa,ru");
     s += if with_k { ",k\n" } else { "\n" };
@@ -186,5 +202,6 @@ pub fn write(path: &Path, samples: &[Sample], meta: &Metadata) -> Result<()> {
     crate::output::write_atomic(
         &sidecar(path),
         serde_json::to_string_pretty(meta)?.as_bytes(),
-    )
+    )?;
+    rings::write(&rings::beside(path), rings)
 }

@@ -1,7 +1,8 @@
 //! The lab workflow: measured data, synthetic measurements from a run, and the comparison
 //! that says how far a simulation is from the laboratory and where.
 //!
-//! - [`measured`]: the measured-data CSV and its JSON sidecar, read strictly;
+//! - [`measured`]: the measured-data CSV and its JSON sidecar, read strictly; [`rings`]:
+//!   the ring displacements beside them;
 //! - [`synth`]: what a laboratory would have logged, from a run's `shear.csv`;
 //! - [`compare`]: one scale-free error, per-channel errors, features, and `fails_at`;
 //! - [`probe`]: runs with one more effect, scored against measurements, on the model's
@@ -32,6 +33,7 @@ pub mod pool;
 pub mod probe;
 mod probe_cluster;
 mod ranking;
+pub mod rings;
 mod runs;
 mod search;
 pub mod slurm;

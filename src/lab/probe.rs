@@ -8,7 +8,9 @@ use super::measured::{Measured, Sample};
 pub use super::plan::StudyRun;
 use super::plan::StudySource;
 use super::pool::run_all;
+use super::rings::RingSample;
 use super::specimens::Specimens;
+use super::synth::RunLog;
 use crate::effects::{self, Catalogue, Effect};
 use crate::error::{Context, Result};
 use crate::protocol::progress::Progress;
@@ -51,7 +53,7 @@ pub struct Study {
     /// Channels of the runs already made, by what they ran: a second diagnosis with a wider
     /// catalogue, a calibration after a diagnosis, or the same study against other
     /// measurements ([`Study::with_measured`]) only runs what is new.
-    pub(super) done: Arc<Mutex<BTreeMap<String, Vec<Sample>>>>,
+    pub(super) done: Arc<Mutex<BTreeMap<String, RunLog>>>,
     /// The folder each of those runs is in (another study's, for runs it shares).
     pub(super) made_in: Arc<Mutex<BTreeMap<String, PathBuf>>>,
     /// The runs an earlier study left in any sub-folder of `work`, by what they ran (their
@@ -95,6 +97,8 @@ pub struct Scored {
     pub comparison: Comparison,
     /// The run's own channels, as a laboratory would log them.
     pub samples: Vec<Sample>,
+    /// The run's thin rings' displacements (none for a shear box).
+    pub rings: Vec<RingSample>,
 }
 
 impl Study {
@@ -525,9 +529,10 @@ impl Study {
             .collect()
     }
 
-    pub(super) fn scored(&self, samples: Vec<Sample>) -> Scored {
+    pub(super) fn scored(&self, log: RunLog) -> Scored {
         let sim = Measured {
-            samples,
+            samples: log.samples,
+            rings: log.rings,
             meta: self.measured.meta.clone(),
         };
         let comparison = compare(&self.measured, &sim);
@@ -535,14 +540,16 @@ impl Study {
             error: comparison.error,
             comparison,
             samples: sim.samples,
+            rings: sim.rings,
         }
     }
 
     /// The error one packing of the model scores against another, as if it were the
     /// measurements: how far apart two specimens of the same model are, on the channels the
-    /// measurements have (K only where they log it).
+    /// measurements have (K and the rings only where they log them).
     pub fn distance(&self, a: &Scored, b: &Scored) -> f64 {
         let with_k = self.measured.has_k();
+        let with_rings = !self.measured.rings.is_empty();
         let as_measured = |s: &Scored| Measured {
             samples: s
                 .samples
@@ -552,6 +559,11 @@ impl Study {
                     ..*x
                 })
                 .collect(),
+            rings: if with_rings {
+                s.rings.clone()
+            } else {
+                Vec::new()
+            },
             meta: self.measured.meta.clone(),
         };
         compare(&as_measured(a), &as_measured(b)).error

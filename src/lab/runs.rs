@@ -1,8 +1,8 @@
 //! A study's record of its runs: each run made once (a second study asking for it at the
 //! same time waits for the first), kept by what it ran, and taken from wherever an earlier
 //! study left it in the same output directory.
-use super::measured::Sample;
 use super::probe::{Scored, Study, StudyRun, RUN_KEY};
+use super::synth::{read_log, RunLog};
 use crate::error::Result;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -37,7 +37,7 @@ impl Study {
                     }
                     None => {
                         let dir = make()?;
-                        let s = super::synth::read_run(&dir)?;
+                        let s = read_log(&dir)?;
                         crate::output::write_atomic(
                             &dir.join(RUN_KEY),
                             self.run_key(&key).as_bytes(),
@@ -53,10 +53,10 @@ impl Study {
     }
 
     /// Keep the channels of `run`, made or found in folder `dir`.
-    pub(super) fn record(&self, run: &StudyRun, dir: PathBuf, samples: Vec<Sample>) {
+    pub(super) fn record(&self, run: &StudyRun, dir: PathBuf, log: RunLog) {
         let key = run.key();
         self.made_in.lock().unwrap().insert(key.clone(), dir);
-        self.done.lock().unwrap().insert(key, samples);
+        self.done.lock().unwrap().insert(key, log);
     }
 
     /// The folder `run` was made in, once it was (it may be another study's that shares
@@ -74,14 +74,14 @@ impl Study {
     /// The folder and channels of a run that finished with the same key: in sub-folder
     /// `tag`, or in any other sub-folder of the study's output directory (a calibration made
     /// into a diagnosis' directory takes the diagnosis' runs of what it would run again).
-    pub(super) fn finished(&self, key: &str, tag: &str) -> Option<(PathBuf, Vec<Sample>)> {
+    pub(super) fn finished(&self, key: &str, tag: &str) -> Option<(PathBuf, RunLog)> {
         let want = self.run_key(key);
         let at = |dir: &Path| {
             let written = std::fs::read_to_string(dir.join(RUN_KEY)).ok()?;
             if written != want {
                 return None;
             }
-            super::synth::read_run(dir).ok()
+            read_log(dir).ok()
         };
         let own = self.work.join(tag);
         if let Some(s) = at(&own) {

@@ -12,7 +12,8 @@
 //! and sigma_c the noise of the measured channel, estimated from its second differences
 //! (white noise of variance sigma^2 gives second differences of variance 6 sigma^2; the
 //! curvature of a curve sampled at a few hundred points adds little). The misfit is the RMS
-//! of z over the samples, averaged over tau, sigma'_v and r_u (and K where it is logged):
+//! of z over the samples, averaged over tau, sigma'_v and r_u (and K and the rings' ux where
+//! they are logged, each ring's samples in order giving the rings' noise):
 //! about 1 where the data lie
 //! inside the candidate's spread, several where no packing of the candidate would give them.
 use super::compare::Comparison;
@@ -85,9 +86,66 @@ fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
         .collect()
 }
 
-/// `per_channel` of each channel's samples (tau, sigma'_v, r_u, and K where every member
-/// compared it) against the ensemble of `members`, averaged over the channels; `None` for
-/// fewer than two members or no common sample.
+/// The measured ring samples every member compared against the ensemble of `members`
+/// (`None` where one did not compare the rings, or they compared different samples).
+fn ring_samples(members: &[&Comparison]) -> Option<Vec<Sample>> {
+    let first = &members[0].ring_residuals;
+    let same = |m: &&Comparison| {
+        m.ring_residuals.len() == first.len()
+            && m.ring_residuals
+                .iter()
+                .zip(first)
+                .all(|(a, b)| a.ring == b.ring && a.gamma_pct.to_bits() == b.gamma_pct.to_bits())
+    };
+    if first.is_empty() || !members.iter().all(same) {
+        return None;
+    }
+    let k = members.len();
+    let sigma = ring_noise(first);
+    let range = first.iter().fold(f64::MIN, |a, r| a.max(r.meas))
+        - first.iter().fold(f64::MAX, |a, r| a.min(r.meas));
+    let scale = if range > 0.0 { range } else { 1.0 };
+    let floor = 1e-3 * scale;
+    Some(
+        first
+            .iter()
+            .enumerate()
+            .map(|(j, r)| {
+                let sims: Vec<f64> = members.iter().map(|m| m.ring_residuals[j].sim).collect();
+                let mean = sims.iter().sum::<f64>() / k as f64;
+                let s2 = sims.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+                Sample {
+                    lead: r.meas - mean,
+                    var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
+                    scale,
+                }
+            })
+            .collect(),
+    )
+}
+
+/// The noise of the measured ring displacements compared, from each ring's second
+/// differences along its samples.
+fn ring_noise(compared: &[super::rings::RingResidual]) -> f64 {
+    let mut by_ring: std::collections::BTreeMap<u32, Vec<f64>> = Default::default();
+    for r in compared {
+        by_ring.entry(r.ring).or_default().push(r.meas);
+    }
+    let (mut ss, mut n) = (0.0, 0usize);
+    for series in by_ring.values().filter(|s| s.len() >= 3) {
+        ss += noise(series).powi(2) * (series.len() - 2) as f64;
+        n += series.len() - 2;
+    }
+    if n == 0 {
+        0.0
+    } else {
+        (ss / n as f64).sqrt()
+    }
+}
+
+/// `per_channel` of each channel's samples (tau, sigma'_v, r_u, then K and the rings where
+/// every member compared them) against the ensemble of `members`, averaged over the
+/// channels; `None` for fewer than two members or no common sample.
 fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64) -> Option<f64> {
     if members.len() < 2 {
         return None;
@@ -97,12 +155,13 @@ fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64
         return None;
     }
     let channels = members.iter().map(|m| m.compared).min().unwrap_or(3);
-    Some(
-        (0..channels)
-            .map(|c| per_channel(&samples(members, n, c)))
-            .sum::<f64>()
-            / channels as f64,
-    )
+    let mut each: Vec<f64> = (0..channels)
+        .map(|c| per_channel(&samples(members, n, c)))
+        .collect();
+    if let Some(rings) = ring_samples(members) {
+        each.push(per_channel(&rings));
+    }
+    Some(each.iter().sum::<f64>() / each.len() as f64)
 }
 
 /// The measurements' misfit to the ensemble of `members` (one comparison a packing, against
@@ -172,6 +231,7 @@ mod tests {
                 sigma_v: 0.0,
                 ru: 0.0,
                 k: None,
+                rings: None,
             },
             features: Vec::new(),
             fails_at: Vec::new(),
@@ -181,6 +241,8 @@ mod tests {
                 .into_iter()
                 .map(|(g, a, b)| (g, four(a), four(b)))
                 .collect(),
+            ring_residuals: Vec::new(),
+            ring_samples_compared: None,
         }
     }
 
@@ -221,6 +283,42 @@ mod tests {
         // one packing has no spread
         let e = ensemble(1.0);
         assert!(misfit(&[&e[0]]).is_none());
+    }
+
+    /// Measured rings compared on every packing: a fourth channel of the misfit, its noise
+    /// read along each ring (0 for straight profiles).
+    #[test]
+    fn the_rings_are_one_more_channel_of_the_misfit() {
+        use crate::lab::rings::RingResidual;
+        let d = 0.05;
+        for lead in [1.0, 3.0] {
+            // the three stress channels at the data (their misfit 0)
+            let mut e = ensemble(0.0);
+            for (m, c) in e.iter_mut().enumerate() {
+                c.ring_residuals = (0..20)
+                    .flat_map(|j| (0..5).map(move |r| (j, r)))
+                    .map(|(j, r)| {
+                        let g = 0.1 * j as f64;
+                        let mu = 0.1 * g * (r as f64 + 0.5);
+                        RingResidual {
+                            gamma_pct: g,
+                            ring: r,
+                            sim: mu + (m as f64 - 1.0) * d,
+                            meas: mu + lead * d * (4.0f64 / 3.0).sqrt(),
+                        }
+                    })
+                    .collect();
+            }
+            let z = misfit(&e.iter().collect::<Vec<_>>()).unwrap();
+            // (0 + 0 + 0 + lead) / 4, the floor (1e-3 of the 0.95 mm range) moving it a little
+            assert!(
+                (z - lead / 4.0).abs() < 2e-3 * lead,
+                "lead {lead}: misfit {z}"
+            );
+            // one packing that did not compare the rings: the three channels alone
+            e[2].ring_residuals.clear();
+            assert!(misfit(&e.iter().collect::<Vec<_>>()).unwrap() < 1e-9);
+        }
     }
 
     #[test]

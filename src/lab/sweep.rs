@@ -283,6 +283,7 @@ pub fn numbers(dir: &Path, s: &RunSummary) -> Result<RunNumbers> {
     // the run's channels read as compare reads measurements: the same interpolation and
     // the same r_u
     let m = super::measured::Measured {
+        rings: Vec::new(),
         samples: super::synth::read_run(dir)?,
         meta: super::measured::Metadata {
             sigma_v0_kpa: Some(s.sigma_v0_kpa),

@@ -4,8 +4,11 @@
 //! r_u, and the lateral stress ratio K when the logger is asked for it, as a device with
 //! lateral load cells or instrumented rings records it), resampled at a fixed time interval
 //! like a logger, with optional relative Gaussian noise on the stresses and on K (r_u follows
-//! the noisy sigma'_v).
+//! the noisy sigma'_v). Asked for, the thin rings' displacements are logged at the same
+//! times, as LVDTs on each ring record them, with Gaussian noise of the same relative size
+//! of the rings' largest displacement.
 use super::measured::{Metadata, Sample};
+use super::rings::RingSample;
 use crate::effects::Catalogue;
 use crate::error::{bail, Context, Result};
 use crate::protocol::progress::Progress;
@@ -14,6 +17,23 @@ use crate::scenario::shear::ShearScenario;
 use rand::SeedableRng;
 use rand_distr::{Distribution, Normal};
 use std::path::Path;
+
+/// What a run logged: its `shear.csv` and its thin rings' displacements (`rings.csv`).
+#[derive(Debug, Clone, Default)]
+pub struct RunLog {
+    /// The shear stage's samples.
+    pub samples: Vec<Sample>,
+    /// The thin rings' displacements (none for a shear box).
+    pub rings: Vec<RingSample>,
+}
+
+/// Read what run folder `dir` logged.
+pub fn read_log(dir: &Path) -> Result<RunLog> {
+    Ok(RunLog {
+        samples: read_run(dir)?,
+        rings: super::rings::read_run(dir)?,
+    })
+}
 
 /// Read a run's `shear.csv` as samples.
 pub fn read_run(dir_or_csv: &Path) -> Result<Vec<Sample>> {
@@ -93,6 +113,58 @@ pub fn logger(run: &[Sample], logger: &Logger) -> Result<Vec<Sample>> {
     Ok(out)
 }
 
+/// The thin rings' displacements of a run (`rings`, on the clock of its `shear.csv`, whose
+/// first sample is at `t0`) at each logged sample of `logged`, with Gaussian noise of the
+/// logger's relative size of the rings' largest displacement (seeded by its `seed`).
+pub fn log_rings(
+    rings: &[RingSample],
+    t0: f64,
+    logged: &[Sample],
+    logger: &Logger,
+) -> Result<Vec<RingSample>> {
+    let mut by_ring: std::collections::BTreeMap<u32, Vec<&RingSample>> = Default::default();
+    for r in rings {
+        by_ring.entry(r.ring).or_default().push(r);
+    }
+    if by_ring.is_empty() {
+        bail!("the run has no thin rings to log (a shear box's walls follow the imposed strain)");
+    }
+    let largest = rings.iter().fold(0.0f64, |a, r| a.max(r.ux_mm.abs()));
+    let sigma = logger.noise * largest;
+    let mut rng = rand_pcg::Pcg64::seed_from_u64(logger.seed ^ 0x5851_f42d_4c95_7f2d);
+    let normal = Normal::new(0.0, 1.0).unwrap();
+    let t = |r: &RingSample| r.time_s.unwrap_or(0.0);
+    let mut out = Vec::with_capacity(logged.len() * by_ring.len());
+    for s in logged {
+        let ti = t0 + s.time_s.unwrap_or(0.0);
+        for (&ring, rows) in &by_ring {
+            let k = rows
+                .windows(2)
+                .position(|w| t(w[1]) >= ti)
+                .unwrap_or(rows.len().saturating_sub(2));
+            let (a, b) = (rows[k], rows[(k + 1).min(rows.len() - 1)]);
+            let w = if t(b) > t(a) {
+                ((ti - t(a)) / (t(b) - t(a))).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            let lerp = |x: f64, y: f64| x + (y - x) * w;
+            let mut ux = lerp(a.ux_mm, b.ux_mm);
+            if sigma > 0.0 {
+                ux += sigma * normal.sample(&mut rng);
+            }
+            out.push(RingSample {
+                time_s: s.time_s,
+                gamma_pct: s.gamma_pct,
+                ring,
+                z_mm: a.z_mm.zip(b.z_mm).map(|(x, y)| lerp(x, y)),
+                ux_mm: ux,
+            });
+        }
+    }
+    Ok(out)
+}
+
 /// Metadata of a run from its summary.json.
 pub fn metadata(dir: &Path, cyclic: bool, csr: Option<f64>) -> Result<Metadata> {
     let s: serde_json::Value =
@@ -117,6 +189,8 @@ pub struct Logger {
     pub points: usize,
     /// Whether the lateral stress ratio K is logged too.
     pub k: bool,
+    /// Whether the thin rings' displacements are logged too (`FILE.rings.csv`).
+    pub rings: bool,
 }
 
 /// Run `sc` (its effects built from `catalogue`) with the logger's packing seed and write
@@ -129,12 +203,21 @@ pub fn synthesize(
     logger: Logger,
     out: &Path,
     progress: Progress,
-) -> Result<(Vec<Sample>, Metadata)> {
+) -> Result<(Vec<Sample>, Vec<RingSample>, Metadata)> {
     if logger.points < 2 {
         bail!("--points {}: at least 2 are needed", logger.points);
     }
     if !(0.0..1.0).contains(&logger.noise) {
         bail!("--noise {} must be in [0, 1)", logger.noise);
+    }
+    if logger.rings && sc.device.kind != "stacked_ring" {
+        bail!(
+            "--log-rings: device.type = \"{}\" has no thin rings to log (a shear box's walls follow the imposed strain)",
+            sc.device.kind
+        );
+    }
+    if logger.rings && sc.shear.mode == "cyclic" {
+        bail!("--log-rings: ring displacements are compared on monotonic tests only");
     }
     let effects = shear_test::prepare_scenario_with(&mut sc, catalogue)?;
     let cyclic = sc.shear.mode == "cyclic";
@@ -151,15 +234,21 @@ pub fn synthesize(
         resume: false,
     };
     shear_test::run(run, effects)?;
-    let samples = read_run(&run_dir)?;
-    let logged = self::logger(&samples, &logger)?;
+    let run_log = read_log(&run_dir)?;
+    let logged = self::logger(&run_log.samples, &logger)?;
+    let rings = if logger.rings {
+        let t0 = run_log.samples[0].time_s.unwrap_or(0.0);
+        log_rings(&run_log.rings, t0, &logged, &logger)?
+    } else {
+        Vec::new()
+    };
     let meta = metadata(&run_dir, cyclic, csr)?;
     if let Some(parent) = out.parent() {
         if !parent.as_os_str().is_empty() {
             std::fs::create_dir_all(parent)?;
         }
     }
-    super::measured::write(out, &logged, &meta)?;
+    super::measured::write(out, &logged, &rings, &meta)?;
     std::fs::remove_dir_all(&run_dir).ok();
-    Ok((logged, meta))
+    Ok((logged, rings, meta))
 }

@@ -103,6 +103,7 @@ fn error_of(run: &Path, m: &Measured) -> f64 {
     match crate::lab::synth::read_run(run) {
         Ok(samples) => {
             let s = Measured {
+                rings: Vec::new(),
                 samples,
                 meta: m.meta.clone(),
             };
@@ -227,6 +228,7 @@ pub fn build(inputs: &Inputs) -> Result<Report> {
         .transpose()?;
     let comparison = inputs.measured.as_ref().map(|m| {
         let s = Measured {
+            rings: Vec::new(),
             samples: crate::lab::synth::read_run(run).unwrap_or_default(),
             meta: m.meta.clone(),
         };

@@ -157,8 +157,9 @@ pub fn load_shear(path: &Path, set: &[String]) -> sheardem::scenario::shear::She
 /// What a diagnosis' ensemble must hold whatever the data: one baseline error a packing, the
 /// judged candidates' errors on every packing, growth past the first packings only for a
 /// pair they could not tell apart, a pair left undecided only where the ensemble reached
-/// its largest size (or a run failed on the way), and the judged candidates first, ranked by
-/// their log predictive density where the ensemble has three packings or more.
+/// its largest size (or a run failed on the way), and the judged candidates first: those
+/// that lower the error packing by packing before the rest, each ranked by their log
+/// predictive density where the ensemble has three packings or more.
 pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
     use sheardem::lab::ensemble::MAX_PACKINGS;
     let e = &d.ensemble;
@@ -239,6 +240,7 @@ pub fn lab_box_study() -> &'static sheardem::lab::probe::Study {
         let _ = std::fs::remove_dir_all(&work);
         // measurements nobody made: each data set comes in through `with_measured`
         let none = sheardem::lab::measured::Measured {
+            rings: Vec::new(),
             samples: sheardem::lab::measured::parse(
                 "gamma_pct,tau_kpa,sigma_v_kpa\n0,0,100\n1,10,100\n2,20,100\n",
             )

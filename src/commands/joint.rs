@@ -47,7 +47,8 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         on_top,
         |effect, it| {
             if !json {
-                let none = format!("{effect} (as it is, or on)");
+                // the point without the effect: the model with the others at their values
+                let none = format!("{effect} off, the others on");
                 print_point(it, &format!("{effect}."), &none);
             }
         },

@@ -1,6 +1,6 @@
 //! Ring displacements in the lab workflow: synth logs the thin rings of the stacked-ring lab
-//! host beside the curves, compare reads them as one more channel, and a device without thin
-//! rings is refused before anything runs.
+//! host beside the curves, compare reads them as one more channel, report overlays them on
+//! the run's profiles, and a device without thin rings is refused before anything runs.
 use crate::common::*;
 
 const HOST: &str = "scenarios/quick/stacked_ring/lab-rings.toml";
@@ -61,15 +61,7 @@ fn synth_logs_the_rings_that_compare_reads_as_a_fourth_channel() {
         run.to_str().unwrap(),
         "--quiet",
     ]);
-    let json = sheardem_ok(&[
-        "compare",
-        "--measured",
-        lab.to_str().unwrap(),
-        "--simulated",
-        run.to_str().unwrap(),
-        "--json",
-    ]);
-    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let v = compare_json(&lab, &run);
     let ch = |c: &str| v["channels"][c].as_f64().unwrap();
     let er = ch("rings");
     assert!(er < 0.02, "the run's own rings, resampled: {er}");
@@ -79,6 +71,18 @@ fn synth_logs_the_rings_that_compare_reads_as_a_fourth_channel() {
     assert!(
         (e - four).abs() < 1e-12 * four.max(1e-12),
         "error {e}, mean of four {four}"
+    );
+    // the report overlays the measured rings on the run's profiles
+    sheardem_ok(&[
+        "report",
+        run.to_str().unwrap(),
+        "--measured",
+        lab.to_str().unwrap(),
+    ]);
+    let svg = std::fs::read_to_string(run.join("plots/ring-profiles.svg")).unwrap();
+    assert!(
+        svg.contains("measured rings at gamma"),
+        "no measured rings in the plot"
     );
     // the rings a run's shear.csv alone cannot give
     let o = sheardem(&[

@@ -47,6 +47,16 @@ pub fn read_run(dir_or_csv: &Path) -> Result<Vec<Sample>> {
     super::measured::parse(&text).with_context(|| format!("simulated data {}", path.display()))
 }
 
+/// How far time `ti` lies from `ta` towards `tb` (0 to 1; 0 where they coincide): the
+/// weight of a linear interpolation between two logged rows.
+fn weight(ta: f64, tb: f64, ti: f64) -> f64 {
+    if tb > ta {
+        ((ti - ta) / (tb - ta)).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
 /// Resample `run` at the logger's `points` equal time steps and add noise of relative size
 /// `noise` (seeded by its `seed`); K is kept where the logger logs it and the run has it.
 pub fn logger(run: &[Sample], logger: &Logger) -> Result<Vec<Sample>> {
@@ -76,11 +86,7 @@ pub fn logger(run: &[Sample], logger: &Logger) -> Result<Vec<Sample>> {
             k += 1;
         }
         let (a, b) = (&run[k], &run[(k + 1).min(run.len() - 1)]);
-        let w = if t(b) > t(a) {
-            ((ti - t(a)) / (t(b) - t(a))).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let w = weight(t(a), t(b), ti);
         let lerp = |x: f64, y: f64| x + (y - x) * w;
         let mut tau = lerp(a.tau_kpa, b.tau_kpa);
         let mut sv = lerp(a.sigma_v_kpa, b.sigma_v_kpa);
@@ -143,11 +149,7 @@ pub fn log_rings(
                 .position(|w| t(w[1]) >= ti)
                 .unwrap_or(rows.len().saturating_sub(2));
             let (a, b) = (rows[k], rows[(k + 1).min(rows.len() - 1)]);
-            let w = if t(b) > t(a) {
-                ((ti - t(a)) / (t(b) - t(a))).clamp(0.0, 1.0)
-            } else {
-                0.0
-            };
+            let w = weight(t(a), t(b), ti);
             let lerp = |x: f64, y: f64| x + (y - x) * w;
             let mut ux = lerp(a.ux_mm, b.ux_mm);
             if sigma > 0.0 {

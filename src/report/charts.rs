@@ -173,7 +173,32 @@ pub(super) fn path_and_cycles(src: &Sources, cyclic: bool) -> Vec<Chart> {
     charts
 }
 
-/// Ring displacement profiles at a quarter, half and all of the largest strain.
+/// The measured rings at the logged strain nearest `g`, as (ux, z) from the bottom up: z as
+/// measured, else the run's height of the same ring (`run_z`, by ring index); empty where
+/// nothing was measured.
+fn measured_profile(m: Option<&Measured>, g: f64, run_z: &[f64]) -> Vec<(f64, f64)> {
+    let Some(rings) = m.map(|m| &m.rings).filter(|r| !r.is_empty()) else {
+        return Vec::new();
+    };
+    let near = rings
+        .iter()
+        .map(|r| r.gamma_pct)
+        .min_by(|a, b| (a - g).abs().total_cmp(&(b - g).abs()))
+        .unwrap_or(g);
+    let mut pts: Vec<(f64, f64)> = rings
+        .iter()
+        .filter(|r| r.gamma_pct.to_bits() == near.to_bits())
+        .filter_map(|r| {
+            let z = r.z_mm.or_else(|| run_z.get(r.ring as usize).copied())?;
+            Some((r.ux_mm, z))
+        })
+        .collect();
+    pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+    pts
+}
+
+/// Ring displacement profiles at a quarter, half and all of the largest strain, with the
+/// measured rings where the measurements have them.
 pub(super) fn ring_profiles(src: &Sources) -> Result<Option<Chart>> {
     let (run, summary) = (src.run, src.summary);
     if run.join("rings.csv").exists() {
@@ -216,6 +241,16 @@ pub(super) fn ring_profiles(src: &Sources) -> Result<Option<Chart>> {
                     }
                 }
                 pts.sort_by(|a, b| a.1.total_cmp(&b.1));
+                let run_z: Vec<f64> = pts.iter().map(|p| p.1).collect();
+                let measured = measured_profile(src.measured, g, &run_z);
+                if !measured.is_empty() {
+                    c = c.with(Series::new(
+                        &format!("measured rings at gamma {g:.2} %"),
+                        measured,
+                        k,
+                        Kind::Markers,
+                    ));
+                }
                 let cap = g / 100.0 * h_mm;
                 c = c
                     .with(Series::new(

@@ -100,11 +100,11 @@ fn run_dirs(dir: &Path) -> Vec<PathBuf> {
 }
 
 fn error_of(run: &Path, m: &Measured) -> f64 {
-    match crate::lab::synth::read_run(run) {
-        Ok(samples) => {
+    match crate::lab::synth::read_log(run) {
+        Ok(log) => {
             let s = Measured {
-                rings: Vec::new(),
-                samples,
+                rings: log.rings,
+                samples: log.samples,
                 meta: m.meta.clone(),
             };
             let c = compare(m, &s);
@@ -227,9 +227,10 @@ pub fn build(inputs: &Inputs) -> Result<Report> {
         .map(|b| Table::read(&b.join("shear.csv")))
         .transpose()?;
     let comparison = inputs.measured.as_ref().map(|m| {
+        let log = crate::lab::synth::read_log(run).unwrap_or_default();
         let s = Measured {
-            rings: Vec::new(),
-            samples: crate::lab::synth::read_run(run).unwrap_or_default(),
+            rings: log.rings,
+            samples: log.samples,
             meta: m.meta.clone(),
         };
         compare(m, &s)

@@ -112,6 +112,11 @@ pub fn run_and_compare(scenario: &Path, out: &Path, lab: &Path) -> serde_json::V
         out.to_str().unwrap(),
         "--quiet",
     ]);
+    compare_json(lab, out)
+}
+
+/// `sheardem compare --json` of measurements `lab` against run `out`.
+pub fn compare_json(lab: &Path, out: &Path) -> serde_json::Value {
     let json = sheardem_ok(&[
         "compare",
         "--measured",

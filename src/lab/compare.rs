@@ -229,7 +229,8 @@ pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
     } else {
         rings::align(&meas.rings, &sim.rings)
     };
-    let e_rings = rings::error(&ring_residuals, rings::scale(&meas.rings));
+    let ring_scale = rings::scale(&meas.rings);
+    let e_rings = rings::error(&ring_residuals, ring_scale);
     let total = e[..n].iter().sum::<f64>() + e_rings.unwrap_or(0.0);
     let channels = n + usize::from(e_rings.is_some());
     let features = if meas.is_cyclic() {
@@ -249,9 +250,7 @@ pub fn compare(meas: &Measured, sim: &Measured) -> Comparison {
         features,
         fails_at: {
             let mut f = fails_at(&aligned, &sc, n);
-            if let Some((from, to, note)) =
-                rings::fails_at(&ring_residuals, rings::scale(&meas.rings))
-            {
+            if let Some((from, to, note)) = rings::fails_at(&ring_residuals, ring_scale) {
                 f.push(Failure {
                     channel: "rings".into(),
                     gamma_from_pct: from,

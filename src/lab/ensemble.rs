@@ -10,8 +10,9 @@
 //! wide enough to cover anything. The density rewards a spread that covers data no candidate
 //! comes near, so a candidate ranks first only if it also lowers the error of the scenario
 //! as it is on the same packings beyond what they allow (the paired t-test), where another
-//! does. Two candidates whose densities differ by less than their
-//! jackknife over the packings allows (one-sided, 90 %) cannot be told apart on those
+//! does (one not yet shown to improve but ahead of the best by its density is grown for, as
+//! more packings may show it to improve). Two candidates whose densities differ by less than
+//! their jackknife over the packings allows (one-sided, 90 %) cannot be told apart on those
 //! packings; the ensemble then grows, two packings a round (every judged candidate and the
 //! scenario as it is on each) up to [`MAX_PACKINGS`], so that its size follows the scatter:
 //! three packings where the best leads clearly, more where the packings' spread hides the

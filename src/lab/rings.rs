@@ -144,7 +144,7 @@ pub fn write(path: &Path, rings: &[RingSample]) -> Result<()> {
 }
 
 /// Each ring's samples in test order.
-fn by_ring(rings: &[RingSample]) -> BTreeMap<u32, Vec<&RingSample>> {
+pub fn by_ring(rings: &[RingSample]) -> BTreeMap<u32, Vec<&RingSample>> {
     let mut out: BTreeMap<u32, Vec<&RingSample>> = BTreeMap::new();
     for r in rings {
         out.entry(r.ring).or_default().push(r);

@@ -128,10 +128,7 @@ pub fn log_rings(
     logged: &[Sample],
     logger: &Logger,
 ) -> Result<Vec<RingSample>> {
-    let mut by_ring: std::collections::BTreeMap<u32, Vec<&RingSample>> = Default::default();
-    for r in rings {
-        by_ring.entry(r.ring).or_default().push(r);
-    }
+    let by_ring = super::rings::by_ring(rings);
     if by_ring.is_empty() {
         bail!("the run has no thin rings to log (a shear box's walls follow the imposed strain)");
     }

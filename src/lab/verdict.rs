@@ -129,4 +129,50 @@ mod tests {
         // nothing judged on the ensemble: nothing said
         assert!(outside(&judged(Vec::new(), None), scatter).is_none());
     }
+
+    /// A first candidate that removes 50 % of the error on average, but not packing by
+    /// packing, is named with the ensemble's doubt beside it; one that does is named plainly.
+    #[test]
+    fn a_first_candidate_the_ensemble_does_not_bear_out_is_named_with_its_doubt() {
+        use super::verdict;
+        use crate::lab::ensemble::Judged;
+        let base = crate::lab::probe::Scored {
+            error: 0.3,
+            comparison: crate::lab::compare::compare(&series(), &series()),
+            samples: Vec::new(),
+            rings: Vec::new(),
+        };
+        let ensemble = Judged {
+            baseline_errors: vec![0.3, 0.3, 0.3],
+            packings: vec![1, 2, 3],
+            ..Judged::default()
+        };
+        let say = |errors: Vec<f64>| verdict(&[judged(errors, None)], &base, 0.1, &ensemble).1;
+        let doubt = say(vec![0.05, 0.05, 0.35]);
+        assert!(
+            doubt.starts_with("most likely missing: e")
+                && doubt.contains("the ensemble does not bear it out"),
+            "{doubt}"
+        );
+        let plain = say(vec![0.14, 0.15, 0.16]);
+        assert!(!plain.contains("bear it out"), "{plain}");
+    }
+
+    fn series() -> crate::lab::measured::Measured {
+        crate::lab::measured::Measured {
+            samples: (0..5)
+                .map(|i| crate::lab::measured::Sample {
+                    time_s: None,
+                    cycle: 0,
+                    gamma_pct: i as f64,
+                    tau_kpa: i as f64,
+                    sigma_v_kpa: 100.0,
+                    ru: None,
+                    k: None,
+                })
+                .collect(),
+            rings: Vec::new(),
+            meta: Default::default(),
+        }
+    }
 }

@@ -174,9 +174,13 @@ pub(super) fn path_and_cycles(src: &Sources, cyclic: bool) -> Vec<Chart> {
 }
 
 /// The measured rings at the logged strain nearest `g`, as (ux, z) from the bottom up: z as
-/// measured, else the run's height of the same ring (`run_z`, by ring index); empty where
+/// measured, else the run's height of the same ring (`run_z`, by ring number); empty where
 /// nothing was measured.
-fn measured_profile(m: Option<&Measured>, g: f64, run_z: &[f64]) -> Vec<(f64, f64)> {
+fn measured_profile(
+    m: Option<&Measured>,
+    g: f64,
+    run_z: &std::collections::BTreeMap<u32, f64>,
+) -> Vec<(f64, f64)> {
     let Some(rings) = m.map(|m| &m.rings).filter(|r| !r.is_empty()) else {
         return Vec::new();
     };
@@ -189,7 +193,7 @@ fn measured_profile(m: Option<&Measured>, g: f64, run_z: &[f64]) -> Vec<(f64, f6
         .iter()
         .filter(|r| r.gamma_pct.to_bits() == near.to_bits())
         .filter_map(|r| {
-            let z = r.z_mm.or_else(|| run_z.get(r.ring as usize).copied())?;
+            let z = r.z_mm.or_else(|| run_z.get(&r.ring).copied())?;
             Some((r.ux_mm, z))
         })
         .collect();
@@ -211,6 +215,11 @@ pub(super) fn ring_profiles(src: &Sources) -> Result<Option<Chart>> {
         let times = rings.col("time_s");
         let gam = rings.col("gamma_pct");
         let gmax = gam.iter().cloned().fold(0.0f64, |a, b| a.max(b.abs()));
+        // the thin rings by number, for the heights of measured rings logged without them
+        let thin = match src.measured {
+            Some(m) if !m.rings.is_empty() => crate::lab::rings::read_run(run)?,
+            _ => Vec::new(),
+        };
         let mut c = Chart::new(
             "ring-profiles",
             "Ring displacement profiles",
@@ -241,7 +250,11 @@ pub(super) fn ring_profiles(src: &Sources) -> Result<Option<Chart>> {
                     }
                 }
                 pts.sort_by(|a, b| a.1.total_cmp(&b.1));
-                let run_z: Vec<f64> = pts.iter().map(|p| p.1).collect();
+                let run_z = thin
+                    .iter()
+                    .filter(|r| r.time_s == Some(t))
+                    .filter_map(|r| Some((r.ring, r.z_mm?)))
+                    .collect();
                 let measured = measured_profile(src.measured, g, &run_z);
                 if !measured.is_empty() {
                     c = c.with(Series::new(

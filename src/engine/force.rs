@@ -54,27 +54,24 @@ pub fn wall_forces(
             let wall = &walls.walls[w as usize];
             let x = p.pos[i];
             let r = p.radius[i];
-            let Some(contact) = wall.ball_contact(&x, r, 0.0) else {
+            let Some(touch) = wall.touch(&x, r, 0.0) else {
                 clear(h, f, sc);
                 return;
             };
             let covered = || {
-                let pw = wall.pose.transform_point(contact.point1);
-                let pw = Vec3::new(pw.x, pw.y, pw.z);
-                let nw = wall.pose.rotation * contact.normal1;
-                let nw = Vec3::new(nw.x, nw.y, nw.z);
-                wall.adjacent
-                    .iter()
-                    .any(|a| walls.get(*a).covers(&pw, &nw, SEAM_TOLERANCE, a.0 < w))
+                wall.adjacent.iter().any(|a| {
+                    walls
+                        .get(*a)
+                        .covers(&touch.point, &touch.normal, SEAM_TOLERANCE, a.0 < w)
+                })
             };
-            if contact.dist >= 0.0 || (nb_seam.get(s).copied().unwrap_or(true) && covered()) {
+            if touch.dist >= 0.0 || (nb_seam.get(s).copied().unwrap_or(true) && covered()) {
                 clear(h, f, sc);
                 return;
             }
             // normal from the particle (body 1) towards the wall (body 2), in the world frame
-            let nw = wall.pose.rotation * contact.normal1;
-            let n = -Vec3::new(nw.x, nw.y, nw.z);
-            let overlap = -contact.dist;
+            let n = -touch.normal;
+            let overlap = -touch.dist;
             let l = r - 0.5 * overlap;
             let cp = x + n * l;
             let kin = Kinematics {

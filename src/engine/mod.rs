@@ -30,7 +30,7 @@ pub use interactions::Interactions;
 pub use neighbours::Neighbours;
 pub use particles::Particles;
 pub use step::{Engine, Guard, StepError, StepHook, World};
-pub use walls::{Wall, WallId, WallSet};
+pub use walls::{Touch, Wall, WallId, WallSet};
 
 /// Smallest piece of a per-step loop worth handing to another thread, for a loop of `len`
 /// items in a specimen of `particles`. A specimen of fewer than [`SERIAL_PARTICLES`] steps on

@@ -228,10 +228,7 @@ impl Neighbours {
             bp.query_aabb(&aabb, &mut hits);
             for &p in &hits {
                 let c = pos[p as usize];
-                if wall
-                    .ball_contact(&c, radius[p as usize], self.skin)
-                    .is_some()
-                {
+                if wall.touch(&c, radius[p as usize], self.skin).is_some() {
                     wall_pairs.push((p, w as u16));
                 }
             }

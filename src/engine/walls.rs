@@ -14,6 +14,17 @@ use parry3d_f64::shape::SharedShape;
 #[repr(transparent)]
 pub struct WallId(pub u16);
 
+/// A ball's contact with a wall, in the world frame ([`Wall::touch`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Touch {
+    /// The contact point on the wall's surface.
+    pub point: Vec3,
+    /// The wall's outward normal there, towards the ball.
+    pub normal: Vec3,
+    /// The gap between them (negative: the overlap).
+    pub dist: f64,
+}
+
 /// One rigid wall.
 #[derive(Clone)]
 pub struct Wall {
@@ -78,6 +89,35 @@ impl Wall {
             .inv_mul(&Pose::from_translation(Vector::new(x.x, x.y, x.z)));
         self.part
             .contact(&pos12, self.shape.as_ref(), radius, prediction)
+    }
+
+    /// [`Wall::ball_contact`] in the world frame, as the force stage and the list builds read
+    /// it: the point on the wall, the wall's outward normal there and the gap. A wall whose
+    /// frame is not turned (every part of the built-in devices: they only translate) is
+    /// answered in its frame without Parry's pose algebra, with the same bits but for the
+    /// sign of a zero.
+    #[inline]
+    pub fn touch(&self, x: &Vec3, radius: f64, prediction: f64) -> Option<Touch> {
+        let q = self.pose.rotation;
+        let t = self.pose.translation;
+        if q.x == 0.0 && q.y == 0.0 && q.z == 0.0 && q.w == 1.0 {
+            let c = Vector::new(x.x - t.x, x.y - t.y, x.z - t.z);
+            if let Some(found) = self.part.touch_unrotated(c, radius, prediction) {
+                return found.map(|(p, n, dist)| Touch {
+                    point: Vec3::new(p.x + t.x, p.y + t.y, p.z + t.z),
+                    normal: Vec3::new(n.x, n.y, n.z),
+                    dist,
+                });
+            }
+        }
+        let c = self.ball_contact(x, radius, prediction)?;
+        let p = self.pose.transform_point(c.point1);
+        let n = q * c.normal1;
+        Some(Touch {
+            point: Vec3::new(p.x, p.y, p.z),
+            normal: Vec3::new(n.x, n.y, n.z),
+            dist: c.dist,
+        })
     }
 
     /// World position of the wall frame's origin.
@@ -158,9 +198,76 @@ impl WallSet {
     /// query as the force stage (outputs only: the force stage does not keep normals); None
     /// when they do not touch.
     pub fn normal_towards(&self, w: u16, centre: Vec3, radius: f64) -> Option<Vec3> {
-        let wall = &self.walls[w as usize];
-        let c = wall.ball_contact(&centre, radius, 0.0)?;
-        let nw = wall.pose.rotation * c.normal1;
-        Some(-Vec3::new(nw.x, nw.y, nw.z))
+        Some(-self.walls[w as usize].touch(&centre, radius, 0.0)?.normal)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shapes::{DiscShape, RingShape};
+    use parry3d_f64::math::Rotation;
+    use rand::{Rng, SeedableRng};
+
+    /// The force stage's contact with an unturned wall (answered in the wall's frame) must
+    /// be Parry's, through the pose algebra, for every kind of part: the same point, normal
+    /// and gap for balls all round a ring, a cap disc and a box wall, touching, overlapping,
+    /// inside a cuboid and apart; a turned wall goes the general way. The walls sit off the
+    /// origin, so a translation dropped or applied twice moves every point.
+    #[test]
+    fn an_unturned_wall_touches_a_ball_as_parrys_query_does() {
+        let at = |x: f64, y: f64, z: f64| Pose::from_translation(Vector::new(x, y, z));
+        let ring = SharedShape::new(RingShape {
+            inner_radius: 0.05,
+            outer_radius: 0.06,
+            half_height: 0.004,
+        });
+        let disc = SharedShape::new(DiscShape {
+            radius: 0.05,
+            half_height: 0.005,
+        });
+        let plate = SharedShape::cuboid(0.04, 0.03, 0.005);
+        let turned = Pose::from_parts(
+            Vector::new(0.01, -0.02, 0.03),
+            Rotation::from_axis_angle(Vector::new(1.0, 2.0, 0.5).normalize(), 0.3),
+        );
+        let walls = [
+            Wall::new("ring", ring, at(0.01, -0.02, 0.03), 0),
+            Wall::new("disc", disc, at(-0.01, 0.02, 0.045), 0),
+            Wall::new("plate", plate.clone(), at(0.02, 0.01, -0.01), 0),
+            Wall::new("turned", plate, turned, 0),
+        ];
+        let mut rng = rand_pcg::Pcg64::seed_from_u64(7);
+        let (mut touching, mut apart) = (0, 0);
+        for wall in &walls {
+            let o = wall.origin();
+            for _ in 0..4000 {
+                let d = Vec3::new(
+                    rng.gen_range(-0.07..0.07),
+                    rng.gen_range(-0.07..0.07),
+                    rng.gen_range(-0.02..0.02),
+                );
+                let (x, r) = (o + d, rng.gen_range(0.002..0.006));
+                let prediction = 2e-4;
+                let general = wall.ball_contact(&x, r, prediction).map(|c| {
+                    let p = wall.pose.transform_point(c.point1);
+                    let n = wall.pose.rotation * c.normal1;
+                    (Vec3::new(p.x, p.y, p.z), Vec3::new(n.x, n.y, n.z), c.dist)
+                });
+                let fast = wall
+                    .touch(&x, r, prediction)
+                    .map(|t| (t.point, t.normal, t.dist));
+                assert_eq!(fast, general, "{} at {x:?}, radius {r}", wall.name);
+                match general {
+                    Some((_, _, d)) if d < 0.0 => touching += 1,
+                    Some(_) => {}
+                    None => apart += 1,
+                }
+            }
+        }
+        assert!(
+            touching > 1000 && apart > 1000,
+            "{touching} touching, {apart} apart"
+        );
     }
 }

@@ -68,7 +68,25 @@ fn cuboid_ball_outside(
     ball: &Ball,
     prediction: Real,
 ) -> Option<Option<Contact>> {
-    let c = pos12.translation;
+    Some(
+        cuboid_ball_local(pos12.translation, cuboid, ball.radius, prediction)?.map(
+            |(proj, n1, dist)| {
+                let n2 = pos12.rotation.inverse() * -n1;
+                Contact::new(proj, n2 * ball.radius, n1, n2, dist)
+            },
+        ),
+    )
+}
+
+/// [`cuboid_ball_outside`] for a ball centred at `c` in the cuboid's frame: the point on
+/// the cuboid, its outward normal and the gap, in that frame.
+#[inline(always)]
+fn cuboid_ball_local(
+    c: Vector,
+    cuboid: &Cuboid,
+    radius: Real,
+    prediction: Real,
+) -> Option<Option<(Vector, Vector, Real)>> {
     let (mins, maxs) = (-cuboid.half_extents, cuboid.half_extents);
     // Aabb::do_project_local_point of a point outside the box
     let shift = (mins - c).max(Vector::ZERO) - (c - maxs).max(Vector::ZERO);
@@ -80,13 +98,11 @@ fn cuboid_ball_outside(
     if len < DEFAULT_EPSILON {
         return None;
     }
-    let dist = len - ball.radius;
+    let dist = len - radius;
     if dist > prediction {
         return Some(None);
     }
-    let n1 = -dir;
-    let n2 = pos12.rotation.inverse() * -n1;
-    Some(Some(Contact::new(proj, n2 * ball.radius, n1, n2, dist)))
+    Some(Some((proj, -dir, dist)))
 }
 
 /// A part's shape resolved once to the kind whose ball contact this module answers, so
@@ -140,6 +156,35 @@ impl PartShape {
             },
             Self::Other => return None,
         })
+    }
+
+    /// Contact of a ball of `radius` centred at `c` in the part's frame, for a part whose
+    /// frame is the world's turned by no rotation: the point on the part, its outward normal
+    /// (both in that frame) and the gap, with the arithmetic of [`PartShape::contact`] (the
+    /// same bits, but for the sign of a zero); `Some(None)` when they do not touch within
+    /// `prediction`, `None` for what only the general query answers (a cuboid's inside, a
+    /// half-space, another shape).
+    #[inline]
+    pub fn touch_unrotated(
+        &self,
+        c: Vector,
+        radius: Real,
+        prediction: Real,
+    ) -> Option<Option<(Vector, Vector, Real)>> {
+        // as ball_part: beyond the prediction is no contact (a NaN gap is one)
+        let within = |(p, n, dist): (Vector, Vector, Real)| {
+            if dist > prediction {
+                None
+            } else {
+                Some((p, n, dist))
+            }
+        };
+        match self {
+            Self::Ring(r) => Some(within(r.ball_contact_local(c, radius))),
+            Self::Disc(d) => Some(within(d.ball_contact_local(c, radius))),
+            Self::Cuboid(b) => cuboid_ball_local(c, b, radius, prediction),
+            Self::HalfSpace(_) | Self::Other => None,
+        }
     }
 
     /// Contact of a ball of `radius` at `pos12` (in the frame of `shape`, whose kind this

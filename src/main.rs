@@ -324,7 +324,7 @@ struct CalibrateArgs {
     #[arg(long = "with", required = true)]
     with: Vec<String>,
     /// Start value of the parameter (one effect only).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "from")]
     start: Option<f64>,
     /// Start from this diagnosis' estimate of the effect (a diagnose.json); without --start
     /// or --from, a diagnose.json in the output directory is used when there is one.

@@ -160,6 +160,30 @@ fn diagnose_refuses_zero_effects() {
     assert!(!out.exists(), "{} was made", out.display());
 }
 
+#[test]
+fn calibrate_refuses_a_start_and_a_diagnosis_to_start_from() {
+    let t = tmp();
+    let out = t.path().join("cal");
+    expect_error(
+        &[
+            "calibrate",
+            "scenarios/quick/shear_box/lab-box.toml",
+            "--measured",
+            t.path().join("none.csv").to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--with",
+            "ring_friction",
+            "--start",
+            "0.2",
+            "--from",
+            t.path().join("diagnose.json").to_str().unwrap(),
+        ],
+        "--from",
+    );
+    assert!(!out.exists(), "{} was made", out.display());
+}
+
 /// The model with an effect that acts only in shear added (the next step of a diagnosis of
 /// several effects) shears the base study's consolidated specimens, none prepared again,
 /// keeps copies in its own folder, and scores what a study of it prepared from nothing

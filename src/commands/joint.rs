@@ -1,5 +1,8 @@
 //! `sheardem calibrate --with A --with B`: effects fitted together.
-use super::lab::{print_point, start_value, study, study_on_top, write_calibration};
+use super::lab::{
+    calibration_packings, print_point, read_diagnosis, start_value, study, study_on_top,
+    write_calibration,
+};
 use crate::*;
 use anyhow::{bail, Result};
 
@@ -24,11 +27,12 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
     sheardem::lab::joint::check_request(&with, passes)?;
     let json = lab.voice.json;
     let study = study(&lab, "calibrate")?;
+    let diagnosis = read_diagnosis(from.as_deref(), &study.work)?;
     let starts = with
         .iter()
-        .map(|e| start_value(e, None, from.as_deref(), &study.work, json))
+        .map(|e| start_value(e, None, diagnosis.as_ref(), json))
         .collect::<Result<Vec<_>>>()?;
-    let packings = super::lab::calibration_packings(packings, from.as_deref(), &study.work, json)?;
+    let packings = calibration_packings(packings, diagnosis.as_ref(), json);
     let options = sheardem::lab::calibrate::Options {
         start: None,
         iterations,

@@ -221,8 +221,9 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         .context("--with names the effect to calibrate")?;
     let json = lab.voice.json;
     let study = study(&lab, "calibrate")?;
-    let start = start_value(&with, start, from.as_deref(), &study.work, json)?;
-    let packings = calibration_packings(packings, from.as_deref(), &study.work, json)?;
+    let diagnosis = read_diagnosis(from.as_deref(), &study.work)?;
+    let start = start_value(&with, start, diagnosis.as_ref(), json)?;
+    let packings = calibration_packings(packings, diagnosis.as_ref(), json);
     let options = sheardem::lab::calibrate::Options {
         start,
         iterations,
@@ -290,13 +291,17 @@ pub(crate) fn print_point(it: &sheardem::lab::calibrate::Iteration, prefix: &str
     }
 }
 
+/// The diagnosis a calibration follows, read once: the file, its JSON and whether `--from`
+/// named it.
+pub(crate) struct Followed {
+    file: std::path::PathBuf,
+    d: serde_json::Value,
+    explicit: bool,
+}
+
 /// The diagnosis a calibration follows: `--from` FILE, else the `diagnose.json` of a
-/// diagnosis made into the same output directory (None when there is none), with whether it
-/// was named.
-fn read_diagnosis(
-    from: Option<&Path>,
-    work: &Path,
-) -> Result<Option<(std::path::PathBuf, serde_json::Value, bool)>> {
+/// diagnosis made into the same output directory (None when there is none).
+pub(crate) fn read_diagnosis(from: Option<&Path>, work: &Path) -> Result<Option<Followed>> {
     let (file, explicit) = match from {
         Some(f) => (f.to_path_buf(), true),
         None => (work.join("diagnose.json"), false),
@@ -311,7 +316,7 @@ fn read_diagnosis(
     if !d["ranking"].is_array() {
         bail!("{}: not a diagnose.json (no ranking)", file.display());
     }
-    Ok(Some((file, d, explicit)))
+    Ok(Some(Followed { file, d, explicit }))
 }
 
 /// Where the search starts: `--start`, or the estimate of `effect` in the diagnosis it
@@ -319,22 +324,18 @@ fn read_diagnosis(
 pub(crate) fn start_value(
     effect: &str,
     start: Option<f64>,
-    from: Option<&Path>,
-    work: &Path,
+    diagnosis: Option<&Followed>,
     quiet: bool,
 ) -> Result<Option<f64>> {
-    if start.is_some() && from.is_some() {
-        bail!("give --start or --from, not both");
-    }
     if start.is_some() {
         return Ok(start);
     }
-    let Some((file, d, explicit)) = read_diagnosis(from, work)? else {
+    let Some(Followed { file, d, explicit }) = diagnosis else {
         return Ok(None);
     };
     let ranking = d["ranking"].as_array().map(Vec::as_slice).unwrap_or(&[]);
-    let Some(entry) = diagnosed(&d, ranking, effect) else {
-        if explicit {
+    let Some(entry) = diagnosed(d, ranking, effect) else {
+        if *explicit {
             bail!(
                 "--from {}: the diagnosis did not probe {effect}",
                 file.display()
@@ -362,22 +363,20 @@ pub(crate) fn start_value(
 /// [`sheardem::lab::calibrate::DEFAULT_PACKINGS`].
 pub(crate) fn calibration_packings(
     packings: Option<usize>,
-    from: Option<&Path>,
-    work: &Path,
+    diagnosis: Option<&Followed>,
     quiet: bool,
-) -> Result<usize> {
+) -> usize {
     if let Some(k) = packings {
-        return Ok(k);
+        return k;
     }
-    let diagnosis = read_diagnosis(from, work)?;
-    let k = diagnosis.as_ref().and_then(|(_, d, _)| ensemble_size(d));
-    if let (Some(k), Some((file, _, _)), false) = (k, &diagnosis, quiet) {
+    let k = diagnosis.and_then(|f| ensemble_size(&f.d));
+    if let (Some(k), Some(f), false) = (k, diagnosis, quiet) {
         println!(
             "  {k} packings a point, as the diagnosis' ensemble ({})",
-            file.display()
+            f.file.display()
         );
     }
-    Ok(k.unwrap_or(sheardem::lab::calibrate::DEFAULT_PACKINGS))
+    k.unwrap_or(sheardem::lab::calibrate::DEFAULT_PACKINGS)
 }
 
 /// How many packings a diagnosis' ensemble ended with.

@@ -29,11 +29,18 @@ fn quick(name: &str, extra: &[&str]) -> &'static Run {
         .entry(key.clone())
         .or_insert_with(|| Box::leak(Box::new(OnceLock::new())));
     cell.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!(
-            "sheardem-test-{}-{}",
-            std::process::id(),
-            key.replace(['/', ' ', '='], "_")
-        ));
+        // the arguments name the folder, cut to what a file name may hold (255 bytes) with
+        // a hash of the whole key, so that two long argument lists never share one
+        let mut folder = key.replace(['/', ' ', '='], "_");
+        if folder.len() > 160 {
+            use std::hash::{Hash, Hasher};
+            let mut h = std::collections::hash_map::DefaultHasher::new();
+            key.hash(&mut h);
+            let head: String = folder.chars().take(120).collect();
+            folder = format!("{head}-{:016x}", h.finish());
+        }
+        let dir =
+            std::env::temp_dir().join(format!("sheardem-test-{}-{folder}", std::process::id()));
         let scenario = format!("scenarios/quick/{name}.toml");
         let mut args = vec![
             "run",
@@ -501,11 +508,20 @@ fn quick_gravel_run_writes_every_output_and_measurement_spheres() {
 #[test]
 fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
     // with rough box walls the lab box's packing of seed 1001 settles so slowly that the cap
-    // only carries the first increment's 100 kPa near the end of its 100,000 steps; counted
-    // from the start, the run stopped at 66.7 kPa
+    // of a springs-only servo at 0.05 m/s only carries the first increment's 100 kPa near the
+    // end of its 100,000 steps; counted from the start, the run stopped at 66.7 kPa
     let r = quick(
         "shear_box/lab-box",
-        &["--seed", "1001", "--set", "device.ring_friction=0.1"],
+        &[
+            "--seed",
+            "1001",
+            "--set",
+            "device.ring_friction=0.1",
+            "--set",
+            "consolidation.servo_dashpots=false",
+            "--set",
+            "consolidation.max_speed_m_s=0.05",
+        ],
     );
     let sv0 = r.summary["sigma_v0_kpa"].as_f64().unwrap();
     assert!((sv0 - 200.0).abs() < 10.0, "sigma'_v0 {sv0} kPa");

@@ -18,6 +18,7 @@ mod protocol;
 mod report;
 mod restart;
 mod ringpack;
+mod servo;
 mod slurm;
 mod specimen;
 mod study_faults;

@@ -38,48 +38,11 @@ pub fn dispatcher() -> PartDispatcher {
 #[derive(Debug, Clone, Copy, Default)]
 pub struct DeviceDispatcher;
 
-impl DeviceDispatcher {
-    /// Contact of a ball (pose `pos12` in the part's frame) with a part whose
-    /// `ball_contact_local` gives (closest point, normal towards the ball, gap).
-    fn ball_part(
-        pos12: &Pose,
-        ball: &Ball,
-        prediction: Real,
-        local: impl Fn(Vector, Real) -> (Vector, Vector, Real),
-    ) -> Option<Contact> {
-        let c = pos12.translation;
-        let (p, n, dist) = local(c, ball.radius);
-        if dist > prediction {
-            return None;
-        }
-        let n2 = pos12.rotation.inverse() * (-n);
-        Some(Contact::new(p, n2 * ball.radius, n, n2, dist))
-    }
-}
-
-/// Parry's cuboid-ball contact (`contact_convex_polyhedron_ball`) for a ball whose centre is
-/// outside the cuboid, with the same arithmetic and so the same bits, without the search for
-/// the feature Parry only needs when the centre lies on the surface. `None` (centre inside or
-/// on the surface): ask Parry.
-#[inline]
-fn cuboid_ball_outside(
-    pos12: &Pose,
-    cuboid: &Cuboid,
-    ball: &Ball,
-    prediction: Real,
-) -> Option<Option<Contact>> {
-    Some(
-        cuboid_ball_local(pos12.translation, cuboid, ball.radius, prediction)?.map(
-            |(proj, n1, dist)| {
-                let n2 = pos12.rotation.inverse() * -n1;
-                Contact::new(proj, n2 * ball.radius, n1, n2, dist)
-            },
-        ),
-    )
-}
-
-/// [`cuboid_ball_outside`] for a ball centred at `c` in the cuboid's frame: the point on
-/// the cuboid, its outward normal and the gap, in that frame.
+/// Parry's cuboid-ball contact (`contact_convex_polyhedron_ball`) for a ball centred at `c`
+/// (in the cuboid's frame) outside the cuboid, with the same arithmetic and so the same bits,
+/// without the search for the feature Parry only needs when the centre lies on the surface:
+/// the point on the cuboid, its outward normal and the gap, in that frame. `None` (centre
+/// inside or on the surface): ask Parry.
 #[inline(always)]
 fn cuboid_ball_local(
     c: Vector,
@@ -141,29 +104,27 @@ impl PartShape {
     /// `None` for [`PartShape::Other`], which this module does not answer.
     #[inline]
     fn ball_contact(&self, pos: &Pose, ball: &Ball, prediction: Real) -> Option<Option<Contact>> {
-        Some(match self {
-            Self::Ring(r) => DeviceDispatcher::ball_part(pos, ball, prediction, |c, rad| {
-                r.ball_contact_local(c, rad)
-            }),
-            Self::Disc(d) => DeviceDispatcher::ball_part(pos, ball, prediction, |c, rad| {
-                d.ball_contact_local(c, rad)
-            }),
-            // Parry's own function, called for a ball rather than through its dispatcher
-            Self::HalfSpace(h) => contact_halfspace_support_map(pos, h, ball, prediction),
-            Self::Cuboid(b) => match cuboid_ball_outside(pos, b, ball, prediction) {
-                Some(c) => c,
-                None => contact_convex_polyhedron_ball(pos, b, ball, prediction),
-            },
-            Self::Other => return None,
-        })
+        if let Some(found) = self.touch_unrotated(pos.translation, ball.radius, prediction) {
+            return Some(found.map(|(p, n1, dist)| {
+                let n2 = pos.rotation.inverse() * -n1;
+                Contact::new(p, n2 * ball.radius, n1, n2, dist)
+            }));
+        }
+        match self {
+            // Parry's own functions, called for a ball rather than through its dispatcher
+            Self::HalfSpace(h) => Some(contact_halfspace_support_map(pos, h, ball, prediction)),
+            Self::Cuboid(b) => Some(contact_convex_polyhedron_ball(pos, b, ball, prediction)),
+            // a ring and a disc are always answered in their frame
+            Self::Ring(_) | Self::Disc(_) | Self::Other => None,
+        }
     }
 
-    /// Contact of a ball of `radius` centred at `c` in the part's frame, for a part whose
-    /// frame is the world's turned by no rotation: the point on the part, its outward normal
-    /// (both in that frame) and the gap, with the arithmetic of [`PartShape::contact`] (the
-    /// same bits, but for the sign of a zero); `Some(None)` when they do not touch within
-    /// `prediction`, `None` for what only the general query answers (a cuboid's inside, a
-    /// half-space, another shape).
+    /// Contact of a ball of `radius` centred at `c` in the part's frame: the point on the
+    /// part, its outward normal (both in that frame) and the gap; `Some(None)` when they do
+    /// not touch within `prediction`, `None` for what only Parry answers (a cuboid's inside,
+    /// a half-space, another shape). Every contact this module gives starts here, so a wall
+    /// whose frame is the world's turned by no rotation ([`crate::engine::Wall::touch`]) reads
+    /// the same bits as the dispatcher, but for the sign of a zero.
     #[inline]
     pub fn touch_unrotated(
         &self,
@@ -171,13 +132,9 @@ impl PartShape {
         radius: Real,
         prediction: Real,
     ) -> Option<Option<(Vector, Vector, Real)>> {
-        // as ball_part: beyond the prediction is no contact (a NaN gap is one)
+        // beyond the prediction is no contact (a NaN gap is one)
         let within = |(p, n, dist): (Vector, Vector, Real)| {
-            if dist > prediction {
-                None
-            } else {
-                Some((p, n, dist))
-            }
+            (dist <= prediction || dist.is_nan()).then_some((p, n, dist))
         };
         match self {
             Self::Ring(r) => Some(within(r.ball_contact_local(c, radius))),

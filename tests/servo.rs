@@ -44,33 +44,17 @@ fn a_cap_that_meets_a_settling_packing_late_gets_its_budget_from_the_meeting() {
 /// and a servo that counts the dashpots is not warned about.
 #[test]
 fn a_cyclic_servo_past_its_dashpot_bound_is_named() {
-    let run = |servo: &'static str| {
-        move || {
-            let r = quick(
-                "shear_box/lab-box",
-                &[
-                    "--set",
-                    "shear.mode=cyclic",
-                    "--set",
-                    "shear.csr=0.1",
-                    "--set",
-                    "shear.max_cycles=1",
-                    "--set",
-                    "shear.servo_gain=0.8",
-                    "--set",
-                    "shear.dt_s=1e-6",
-                    "--set",
-                    servo,
-                ],
-            );
-            r.summary["warnings"].to_string()
-        }
-    };
-    let (counted, springs) = std::thread::scope(|s| {
-        let a = s.spawn(run("shear.servo_dashpots=true"));
-        let b = s.spawn(run("shear.servo_dashpots=false"));
-        (a.join().unwrap(), b.join().unwrap())
-    });
+    let [counted, springs] = with_and_without(
+        "shear.servo_dashpots",
+        &[
+            "shear.mode=cyclic",
+            "shear.csr=0.1",
+            "shear.max_cycles=1",
+            "shear.servo_gain=0.8",
+            "shear.dt_s=1e-6",
+        ],
+    )
+    .map(|s| s["warnings"].to_string());
     let cure = "set shear.servo_dashpots = true";
     assert!(
         springs.contains("cyclic shear: the bottom cap"),
@@ -82,34 +66,21 @@ fn a_cyclic_servo_past_its_dashpot_bound_is_named() {
 
 #[test]
 fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
-    let run = |servo: &'static str| {
-        move || {
-            let r = quick(
-                "shear_box/lab-box",
-                &[
-                    "--set",
-                    "contact.restitution=",
-                    "--set",
-                    "contact.normal_damping_ratio=0.1",
-                    "--set",
-                    "contact.shear_damping_ratio=0.1",
-                    "--set",
-                    "shear.target_strain_pct=0.05",
-                    "--set",
-                    servo,
-                ],
-            );
-            (
-                r.summary["sigma_v0_kpa"].as_f64().unwrap(),
-                r.summary["steps"].as_u64().unwrap(),
-                r.summary["warnings"].to_string(),
-            )
-        }
-    };
-    let (counted, springs) = std::thread::scope(|s| {
-        let a = s.spawn(run("consolidation.servo_dashpots=true"));
-        let b = s.spawn(run("consolidation.servo_dashpots=false"));
-        (a.join().unwrap(), b.join().unwrap())
+    let [counted, springs] = with_and_without(
+        "consolidation.servo_dashpots",
+        &[
+            "contact.restitution=",
+            "contact.normal_damping_ratio=0.1",
+            "contact.shear_damping_ratio=0.1",
+            "shear.target_strain_pct=0.05",
+        ],
+    )
+    .map(|s| {
+        (
+            s["sigma_v0_kpa"].as_f64().unwrap(),
+            s["steps"].as_u64().unwrap(),
+            s["warnings"].to_string(),
+        )
     });
     assert!((counted.0 / 200.0 - 1.0).abs() < 0.02, "{counted:?}");
     assert!(
@@ -123,4 +94,22 @@ fn a_servo_that_counts_the_dashpots_consolidates_through_them() {
     assert!(springs.2.contains(cure), "{springs:?}");
     assert!(!counted.2.contains(cure), "{counted:?}");
     assert!(2 * counted.1 < springs.1, "{counted:?} {springs:?}");
+}
+
+/// The lab box with `sets`, run at once with the servo switch `key` on and off: the two
+/// summaries, the one with the switch on first.
+fn with_and_without(key: &str, sets: &[&str]) -> [serde_json::Value; 2] {
+    let run = |on: bool| {
+        let servo = format!("{key}={on}");
+        let mut args = Vec::new();
+        for s in sets.iter().copied().chain([servo.as_str()]) {
+            args.extend(["--set", s]);
+        }
+        quick("shear_box/lab-box", &args).summary.clone()
+    };
+    std::thread::scope(|s| {
+        let on = s.spawn(|| run(true));
+        let off = s.spawn(|| run(false));
+        [on.join().unwrap(), off.join().unwrap()]
+    })
 }

@@ -125,7 +125,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     ];
     let mut table = vec![
         format!("draw seed {draw_seed}, {draws} draws on the lab box"),
-        "hidden | lab packing | noise | first | estimate | fitted [90 % interval] | ensemble error before -> after | true model".into(),
+        "hidden | lab packing | noise | first | estimate | fitted [interval] | ensemble error before -> after | true model".into(),
     ];
     table.extend(outcomes.iter().map(|o| o.row.clone()));
     for (what, (k, n)) in rows {
@@ -136,16 +136,20 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     if let Ok(f) = std::env::var("SHEARDEM_DRAW_TABLE") {
         std::fs::write(f, &table).unwrap();
     }
-    // a few draws cannot show a rate: each claim must hold in most of its draws, and the
-    // checks of all the draws together in at least 60 %
+    // a few draws cannot show a rate, and the targets are rates (80-90 %): a claim checked
+    // on one draw is not held to it alone, or a loop that meets every target would fail one
+    // run in three where a pair holds one effect and one distortion. A claim checked on two
+    // draws or more must hold in at least half of them, and the checks of all the draws
+    // together in at least half (a loop at the targets fails that about one run in a hundred,
+    // one that holds a check a third of the time about every other run)
     let (mut good, mut all) = (0, 0);
     for (what, (k, n)) in rows {
-        assert!(n == 0 || 2 * k >= n, "{what}: {k} of {n}\n{table}");
+        assert!(n < 2 || 2 * k >= n, "{what}: {k} of {n}\n{table}");
         good += k;
         all += n;
     }
     assert!(all > 0, "the draws checked nothing\n{table}");
-    assert!(5 * good >= 3 * all, "{good} of {all} checks held\n{table}");
+    assert!(2 * good >= all, "{good} of {all} checks held\n{table}");
 }
 
 #[allow(clippy::too_many_arguments)]

@@ -140,8 +140,9 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     // on one draw is not held to it alone, or a loop that meets every target would fail one
     // run in three where a pair holds one effect and one distortion. A claim checked on two
     // draws or more must hold in at least half of them, and the checks of all the draws
-    // together in at least half (a loop at the targets fails that about one run in a hundred,
-    // one that holds a check a third of the time about every other run)
+    // together in at least half (over the ring's eight starts, a loop at the targets, 90 %
+    // first, 80 % interval, 95 % fitted, 90 % unclaimed, fails that 2.7 % of runs, one that
+    // holds every check a third of the time 69 %)
     let (mut good, mut all) = (0, 0);
     for (what, (k, n)) in rows {
         assert!(n < 2 || 2 * k >= n, "{what}: {k} of {n}\n{table}");

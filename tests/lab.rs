@@ -384,17 +384,24 @@ fn calibrate_fits_a_friction_from_the_command_line() {
         c["error_after"].as_f64().unwrap(),
     );
     assert!(after < 0.6 * before, "error {before} -> {after}");
-    // the baseline, 4 points and the surrogate's minimum unless it was one of them, each on
-    // three packings
+    // the baseline, 4 points, the surrogate's minimum unless it was one of them, and at most
+    // three rounds of two the interval adds at its edges, each on three packings, each that
+    // ran with the scatter between its packings
     let history = c["history"].as_array().unwrap();
     assert!(
-        (5..=6).contains(&history.len()),
-        "baseline + 4 points (+ 1): {}",
+        (5..=12).contains(&history.len()),
+        "baseline + 4 points (+ 1) (+ up to 6 for the interval): {}",
         history.len()
     );
     assert!(history
         .iter()
         .all(|h| h["errors"].as_array().unwrap().len() == 3));
+    assert!(
+        history
+            .iter()
+            .all(|h| h.get("failed").is_some() || h["scatter"].as_f64().is_some()),
+        "{history:?}"
+    );
     let [lo, hi] = [0, 1].map(|i| c["interval"]["mu"][i].as_f64().unwrap());
     assert!(lo < hi, "interval {lo} .. {hi}");
     let fitted = c["params"]["mu"].as_f64().unwrap();

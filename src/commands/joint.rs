@@ -90,7 +90,9 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         j.turns.len()
     );
     for (k, [lo, hi]) in &j.interval {
-        println!("  {k}: 90 % interval for another packing {lo:.4} to {hi:.4} (the others at their fits)");
+        println!(
+            "  {k}: interval for another packing {lo:.4} to {hi:.4} (the others at their fits)"
+        );
     }
     Ok(())
 }

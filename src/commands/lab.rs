@@ -259,9 +259,19 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
             c.error_after,
             c.packings.len()
         );
+        let as_is = c.history.first().and_then(|it| it.scatter).unwrap_or(0.0);
+        let scatter = c
+            .history
+            .iter()
+            .find(|it| it.params == c.params)
+            .and_then(|it| it.scatter)
+            .map_or(String::new(), |d| {
+                let d = d.max(as_is);
+                format!(", and every value within the scatter between packings {d:.4} of the best")
+            });
         for (k, [lo, hi]) in &c.interval {
             println!(
-                "  {k}: 90 % interval for another packing {lo:.4} to {hi:.4} (the packings' own estimates {:?})",
+                "  {k}: interval for another packing {lo:.4} to {hi:.4} (the packings' own estimates {:?}{scatter})",
                 c.by_packing[k].iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>()
             );
         }

@@ -9,9 +9,13 @@
 //! around a start value such as diagnose's estimate), `batch` points a round. Then a
 //! quadratic surrogate through the evaluated points near the best gives the estimate, which
 //! runs once more on the ensemble; the same surrogate through each packing's own errors gives
-//! that packing's estimate, and their spread gives a 90 % prediction interval for the
-//! parameter of one more packing, which the laboratory's specimen is. Switches are compared
-//! on against off on the ensemble. Every evaluation is in the history with its errors.
+//! that packing's estimate. The interval for one more packing, which the laboratory's
+//! specimen is, holds both the 90 % prediction interval of those estimates and every value
+//! whose ensemble error stays within the scatter between packings of the best
+//! ([`super::interval`]); a side no point bounds yet is tried further out. Switches are
+//! compared on against off on the ensemble. Every evaluation is in the history with its
+//! errors and the scatter between its packings.
+use super::interval::{next_points, prediction_half_width, Profile};
 use super::parabola::surrogate_minimum;
 use super::probe::{ClusterLog, Study};
 use super::search::{bracket, first_round, grown, refine_round};
@@ -19,6 +23,9 @@ use crate::effects::{EffectInfo, Param};
 use crate::error::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
+
+/// Rounds that try further out on a side of the interval no point bounds yet.
+const PROFILE_ROUNDS: usize = 3;
 
 /// Packings a calibration runs every point on, unless told otherwise.
 pub const DEFAULT_PACKINGS: usize = 3;
@@ -35,6 +42,11 @@ pub struct Iteration {
     /// Why a run failed, if one did: the search goes on without the point.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub failed: Option<String>,
+    /// The mean distance between every two of the ensemble's packings at this point: the
+    /// scatter between packings the interval is read against (absent with one packing, or
+    /// when a run failed).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scatter: Option<f64>,
 }
 
 /// The calibration.
@@ -44,8 +56,9 @@ pub struct Calibration {
     pub effect: String,
     /// Best parameters.
     pub params: BTreeMap<String, f64>,
-    /// A 90 % prediction interval of each parameter for another packing (the laboratory's
-    /// specimen), from the spread of the packings' own estimates.
+    /// Each parameter's interval for another packing (the laboratory's specimen): the 90 %
+    /// prediction interval of the packings' own estimates, widened to every value whose
+    /// ensemble error is within the scatter between packings of the best.
     pub interval: BTreeMap<String, [f64; 2]>,
     /// Each packing's own estimate of each parameter.
     pub by_packing: BTreeMap<String, Vec<f64>>,
@@ -145,6 +158,7 @@ impl Ensemble<'_> {
             errors,
             failed: None,
             params: BTreeMap::new(),
+            scatter: before.scatter,
         };
         (first, left_out)
     }
@@ -172,9 +186,13 @@ impl Ensemble<'_> {
             .map(|x| {
                 let mut errors = Vec::new();
                 let mut failed = None;
+                let mut members = Vec::new();
                 for _ in &self.seeds {
                     match scored.next().expect("one result a run") {
-                        Ok(s) => errors.push(s.error),
+                        Ok(s) => {
+                            errors.push(s.error);
+                            members.push(s);
+                        }
                         Err(e) => {
                             errors.push(f64::INFINITY);
                             failed.get_or_insert(format!("{e:#}"));
@@ -183,11 +201,14 @@ impl Ensemble<'_> {
                 }
                 let params = params_at(x);
                 let error = errors.iter().sum::<f64>() / errors.len() as f64;
+                let scatter =
+                    (failed.is_none() && members.len() > 1).then(|| self.study.scatter(&members));
                 Iteration {
                     params,
                     error,
                     errors,
                     failed,
+                    scatter,
                 }
             })
             .collect()
@@ -284,6 +305,32 @@ pub fn calibrate_with(
         tried.push((u_star, it.error));
         history.push(it);
     }
+    // a side of the interval no point bounds is tried further out, and an edge a coarse
+    // step set is halved toward the last point inside, a few rounds at most
+    let u_of = |it: &Iteration| to(it.params[p.name]);
+    for _ in 0..PROFILE_ROUNDS {
+        let ok = succeeded(&history);
+        let Some(chosen) = choose(&ok, &u_of, (lo, hi)) else {
+            break;
+        };
+        let Some(pts) = excesses(&history, &ok, chosen, &u_of) else {
+            break;
+        };
+        let profile = Profile {
+            pts: &pts,
+            centre: u_of(chosen),
+        };
+        let next = next_points(&profile, (floor, ceiling), hi - lo);
+        if next.is_empty() {
+            break;
+        }
+        let xs: Vec<Option<f64>> = next.iter().map(|u| Some(from(*u))).collect();
+        for (u, it) in next.iter().zip(ens.eval(&xs, history.len(), false)) {
+            report(&it);
+            tried.push((*u, it.error));
+            history.push(it);
+        }
+    }
     // an estimate at an edge the range goes beyond: the interval stays open on that side
     let open = grown(&tried, (lo, hi), (floor, ceiling));
     let spread = Spread {
@@ -307,9 +354,61 @@ struct Spread<'a> {
     open: (bool, bool),
 }
 
-/// The best point (the surrogate's minimum when it is within the ensemble's standard error of
-/// the best point tried, else the best point tried), the packings' own estimates and the
-/// interval they give. Fails when every point with the effect failed.
+/// The points with the effect whose runs all succeeded.
+fn succeeded(history: &[Iteration]) -> Vec<&Iteration> {
+    history[1..]
+        .iter()
+        .filter(|it| it.failed.is_none())
+        .collect()
+}
+
+/// The best point: the surrogate's minimum through `ok` (on the search's scale `u_of`,
+/// within `lo..hi`) when it was run and scored within the ensemble's standard error of the
+/// best point tried, else the best point tried.
+fn choose<'a>(
+    ok: &[&'a Iteration],
+    u_of: &dyn Fn(&Iteration) -> f64,
+    (lo, hi): (f64, f64),
+) -> Option<&'a Iteration> {
+    let best = ok
+        .iter()
+        .min_by(|a, b| a.error.total_cmp(&b.error))
+        .copied()?;
+    let pts: Vec<(f64, f64)> = ok.iter().map(|it| (u_of(it), it.error)).collect();
+    let u_star = surrogate_minimum(&pts, lo, hi);
+    // the standard error of the best point's mean
+    let k = best.errors.len() as f64;
+    let m = best.error;
+    let se = (best.errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (k - 1.0).max(1.0) / k)
+        .sqrt();
+    let at_minimum = ok
+        .iter()
+        .find(|it| (u_of(it) - u_star).abs() <= 1e-9 * (hi - lo))
+        .filter(|s| s.error <= m + se);
+    Some(at_minimum.copied().unwrap_or(best))
+}
+
+/// The points tried on the search's scale with their excess over the chosen point's error
+/// plus the scatter between packings (the chosen point's, or the scenario's as it is where
+/// that is larger); `None` where the chosen point has no scatter.
+fn excesses(
+    history: &[Iteration],
+    ok: &[&Iteration],
+    chosen: &Iteration,
+    u_of: &dyn Fn(&Iteration) -> f64,
+) -> Option<Vec<(f64, f64)>> {
+    let d = chosen.scatter?.max(history[0].scatter.unwrap_or(0.0));
+    let threshold = chosen.error + d;
+    Some(
+        ok.iter()
+            .map(|it| (u_of(it), it.error - threshold))
+            .collect(),
+    )
+}
+
+/// The chosen point, the packings' own estimates and the interval for another packing (the
+/// hull of their prediction interval and the points within the scatter between packings,
+/// see [`super::interval`]). Fails when every point with the effect failed.
 fn finish(
     effect: &str,
     ens: &Ensemble,
@@ -317,10 +416,7 @@ fn finish(
     left_out: Vec<String>,
     spread: Option<Spread>,
 ) -> Result<Calibration> {
-    let ok: Vec<&Iteration> = history[1..]
-        .iter()
-        .filter(|it| it.failed.is_none())
-        .collect();
+    let ok = succeeded(&history);
     let Some(best) = ok
         .iter()
         .min_by(|a, b| a.error.total_cmp(&b.error))
@@ -346,21 +442,8 @@ fn finish(
         let to = |x: f64| if log { x.ln() } else { x };
         let from = |u: f64| if log { u.exp() } else { u };
         let u_of = |it: &Iteration| to(it.params[p.name]);
+        chosen = choose(&ok, &u_of, (lo, hi)).unwrap_or(best);
         let pts: Vec<(f64, f64)> = ok.iter().map(|it| (u_of(it), it.error)).collect();
-        let u_star = surrogate_minimum(&pts, lo, hi);
-        // the standard error of the best point's mean
-        let k = best.errors.len() as f64;
-        let m = best.error;
-        let se =
-            (best.errors.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (k - 1.0).max(1.0) / k)
-                .sqrt();
-        if let Some(s) = ok
-            .iter()
-            .find(|it| (u_of(it) - u_star).abs() <= 1e-9 * (hi - lo))
-            .filter(|s| s.error <= m + se)
-        {
-            chosen = s;
-        }
         let own: Vec<f64> = (0..ens.seeds.len())
             .map(|j| {
                 let pts: Vec<(f64, f64)> = ok.iter().map(|it| (u_of(it), it.errors[j])).collect();
@@ -368,12 +451,6 @@ fn finish(
             })
             .collect();
         let centre = u_of(chosen);
-        let n = own.len() as f64;
-        let mean = own.iter().sum::<f64>() / n;
-        let sd =
-            (own.iter().map(|u| (u - mean) * (u - mean)).sum::<f64>() / (n - 1.0).max(1.0)).sqrt();
-        // two-sided 90 %
-        let t = super::student::upper_quantile(own.len().saturating_sub(1), 0.05);
         // never narrower than the points tried around the estimate
         let mut us: Vec<f64> = pts.iter().map(|q| q.0).collect();
         us.sort_by(f64::total_cmp);
@@ -389,18 +466,27 @@ fn finish(
             .copied()
             .unwrap_or(hi);
         let grid = 0.5 * (above - centre).min(centre - below).max(0.0);
-        let half = if own.len() > 1 {
-            (t * sd * (1.0 + 1.0 / n).sqrt()).max(grid)
-        } else {
-            f64::INFINITY
+        let half = prediction_half_width(&own).max(grid);
+        // the values within the scatter between packings of the chosen point's error
+        let (reach_low, reach_high) = match excesses(&history, &ok, chosen, &u_of) {
+            Some(pts) => {
+                let (l, h) = Profile { pts: &pts, centre }.edges();
+                (l.unwrap_or(f64::NEG_INFINITY), h.unwrap_or(f64::INFINITY))
+            }
+            None => (centre, centre),
         };
         let range = |u: f64| from(u).clamp(p.min, p.max);
-        let low = if open.0 {
-            p.default.unwrap_or(p.min).max(p.min)
+        let lowest = p.default.unwrap_or(p.min).max(p.min);
+        let low = if open.0 || reach_low == f64::NEG_INFINITY {
+            lowest
         } else {
-            range((centre - half).max(to_lower(p, log)))
+            range((centre - half).min(reach_low).max(to_lower(p, log)))
         };
-        let high = if open.1 { p.max } else { range(centre + half) };
+        let high = if open.1 || reach_high == f64::INFINITY {
+            p.max
+        } else {
+            range((centre + half).max(reach_high))
+        };
         interval.insert(p.name.to_string(), [low, high]);
         by_packing.insert(p.name.to_string(), own.into_iter().map(from).collect());
     }

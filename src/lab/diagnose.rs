@@ -247,7 +247,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     let members = scatter_packings(study, &seeds, first, &mut failed)?;
     let mut packings = vec![base.clone()];
     packings.extend(members.iter().map(|m| m.1.clone()));
-    let scatter = mean_distance(study, &packings);
+    let scatter = study.scatter(&packings);
     let probes = jobs.into_iter().skip(1 + seeds.len()).zip(results);
     let (mut by_effect, not_applicable) = by_effect(probes);
     let e0 = base.error;
@@ -416,17 +416,6 @@ fn first_round(seed: u64, candidates: &[EffectInfo]) -> Vec<StudyRun> {
         }
     }
     jobs
-}
-
-/// The mean distance between every two of `packings`: the scatter between packings.
-fn mean_distance(study: &Study, packings: &[Scored]) -> f64 {
-    let mut pairs = Vec::new();
-    for i in 0..packings.len() {
-        for j in i + 1..packings.len() {
-            pairs.push(study.distance(&packings[i], &packings[j]));
-        }
-    }
-    pairs.iter().sum::<f64>() / pairs.len() as f64
 }
 
 /// The probes' results by effect, and the effects that do not fit this device or specimen

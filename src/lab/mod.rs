@@ -13,8 +13,9 @@
 //! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first
 //!   (`on_top`: its study, on the first one's specimens where the effects act in shear);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
-//! - [`calibrate`]: fit the chosen effect's parameter, with a prediction interval
-//!   (`student`: the t quantiles behind it and the ensemble's paired test); [`joint`]: two
+//! - [`calibrate`]: fit the chosen effect's parameter, with an interval for another packing
+//!   (`interval`: from the packings' own estimates and from the scatter between packings;
+//!   `student`: the t quantiles and the ensemble's paired test); [`joint`]: two
 //!   or more effects, each in turn on top of the others;
 //! - [`sweep`]: one scenario over a product of key values and packing seeds;
 //! - [`executor`]: where a study's runs go (this machine, or Slurm), with [`slurm`] (a
@@ -24,6 +25,7 @@ pub mod compare;
 pub mod diagnose;
 pub mod ensemble;
 pub mod executor;
+mod interval;
 pub mod joint;
 pub mod measured;
 mod on_top;

@@ -544,6 +544,17 @@ impl Study {
         }
     }
 
+    /// The mean distance between every two of `packings`: the scatter between packings.
+    pub fn scatter(&self, packings: &[Scored]) -> f64 {
+        let mut pairs = Vec::new();
+        for i in 0..packings.len() {
+            for j in i + 1..packings.len() {
+                pairs.push(self.distance(&packings[i], &packings[j]));
+            }
+        }
+        pairs.iter().sum::<f64>() / pairs.len() as f64
+    }
+
     /// The error one packing of the model scores against another, as if it were the
     /// measurements: how far apart two specimens of the same model are, on the channels the
     /// measurements have (K and the rings only where they log them).

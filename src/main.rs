@@ -348,6 +348,11 @@ struct CalibrateArgs {
     /// effect each.
     #[arg(long, default_value_t = 2)]
     passes: usize,
+    /// Rounds the interval may add after the search, one or two points each on every
+    /// packing: a side no point bounds is tried further out, an edge a coarse step set is
+    /// halved toward the last point inside. 0 reads the interval from the search's points.
+    #[arg(long, default_value_t = sheardem::lab::calibrate::DEFAULT_INTERVAL_ROUNDS)]
+    interval_rounds: usize,
 }
 
 /// Arguments of `sheardem report`.

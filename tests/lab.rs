@@ -374,6 +374,8 @@ fn calibrate_fits_a_friction_from_the_command_line() {
         "0.15",
         "--iterations",
         "4",
+        "--interval-rounds",
+        "1",
         "--out",
         cal.to_str().unwrap(),
         "--json",
@@ -385,12 +387,12 @@ fn calibrate_fits_a_friction_from_the_command_line() {
     );
     assert!(after < 0.6 * before, "error {before} -> {after}");
     // the baseline, 4 points, the surrogate's minimum unless it was one of them, and at most
-    // three rounds of two the interval adds at its edges, each on three packings, each that
-    // ran with the scatter between its packings
+    // the one round of two the interval was allowed at its edges, each on three packings,
+    // each that ran with the scatter between its packings
     let history = c["history"].as_array().unwrap();
     assert!(
-        (5..=12).contains(&history.len()),
-        "baseline + 4 points (+ 1) (+ up to 6 for the interval): {}",
+        (5..=8).contains(&history.len()),
+        "baseline + 4 points (+ 1) (+ up to 2 for the interval): {}",
         history.len()
     );
     assert!(history

@@ -4,8 +4,9 @@
 //! then diagnosed and calibrated from the diagnosis as a user would. What is drawn comes from
 //! a generator seeded by the clock unless `SHEARDEM_DRAW_SEED` fixes it (the seed is printed,
 //! so any draw can be made again); `SHEARDEM_DRAWS` sets how many (CI makes two; the table
-//! in docs/tutorial.md comes from a full draw by hand), and `SHEARDEM_DRAW_TABLE=FILE`
-//! writes the table there.
+//! in docs/tutorial.md comes from a full draw by hand), `SHEARDEM_DRAW_TABLE=FILE`
+//! writes the table there, and `SHEARDEM_DRAW_KINDS=nothing,strain_scale,...` keeps the
+//! draws to those kinds (an effect's name, `nothing`, `strain_scale`, `load_cell_offset`).
 use crate::common::*;
 use rand::{Rng, SeedableRng};
 use sheardem::lab::{calibrate, diagnose, probe::Study};
@@ -44,6 +45,35 @@ const DRAWN: [Hidden; 8] = [
     Hidden::StrainScale(1.15, 1.3),
     Hidden::LoadCellOffset(15.0, 30.0),
 ];
+
+/// The kinds a draw takes: [`DRAWN`], or those of it `SHEARDEM_DRAW_KINDS` names.
+fn drawn_kinds() -> Vec<Hidden> {
+    let Ok(names) = std::env::var("SHEARDEM_DRAW_KINDS") else {
+        return DRAWN.to_vec();
+    };
+    let names: Vec<&str> = names.split(',').map(str::trim).collect();
+    let kinds: Vec<Hidden> = DRAWN
+        .iter()
+        .copied()
+        .filter(|h| names.contains(&kind_name(*h)))
+        .collect();
+    assert!(
+        !kinds.is_empty(),
+        "SHEARDEM_DRAW_KINDS={names:?} names none of {:?}",
+        DRAWN.map(kind_name)
+    );
+    kinds
+}
+
+/// The name `SHEARDEM_DRAW_KINDS` knows a kind by.
+fn kind_name(h: Hidden) -> &'static str {
+    match h {
+        Hidden::Effect(name, ..) => name,
+        Hidden::Nothing => "nothing",
+        Hidden::StrainScale(..) => "strain_scale",
+        Hidden::LoadCellOffset(..) => "load_cell_offset",
+    }
+}
 
 /// A hidden effect's name, parameter and value.
 type Truth = (&'static str, &'static str, f64);
@@ -86,9 +116,10 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     let study = lab_box_study();
     let mut outcomes = Vec::new();
     // every kind in turn, from a random start, so that a few draws see several kinds
-    let start = rng.gen_range(0..DRAWN.len());
+    let kinds = drawn_kinds();
+    let start = rng.gen_range(0..kinds.len());
     for i in 0..draws {
-        let h = DRAWN[(start + i) % DRAWN.len()];
+        let h = kinds[(start + i) % kinds.len()];
         let lab_seed = rng.gen_range(10_000..1_000_000_000u64);
         let noise = rng.gen_range(0.01..=0.02);
         let o = one_draw(
@@ -125,7 +156,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     ];
     let mut table = vec![
         format!("draw seed {draw_seed}, {draws} draws on the lab box"),
-        "hidden | lab packing | noise | first | estimate | fitted [interval] | ensemble error before -> after | true model".into(),
+        "hidden | lab packing | noise | first | evidence | estimate | fitted [interval] | ensemble error before -> after | true model".into(),
     ];
     table.extend(outcomes.iter().map(|o| o.row.clone()));
     for (what, (k, n)) in rows {
@@ -219,10 +250,11 @@ fn one_draw(
     );
     let top = &d.ranking[0];
     let head = format!(
-        "{label} | {lab_seed} | {:.1} % | {} {:.2}",
+        "{label} | {lab_seed} | {:.1} % | {} {:.2} | {}",
         100.0 * noise,
         top.effect,
-        top.explained
+        top.explained,
+        evidence(&d)
     );
     let Some((name, param, v)) = truth else {
         let unclaimed = top.explained < 0.3;
@@ -274,6 +306,29 @@ fn one_draw(
         fitted: Some(c.error_after <= 1.5 * floor),
         unclaimed: None,
     }
+}
+
+/// What the ensemble says of the first candidate, against the scenario as it is: its mean
+/// error on the packings, the measurements' distance from the mean response in spreads, and
+/// their log density ("-" where the ensemble gave none).
+fn evidence(d: &diagnose::Diagnosis) -> String {
+    let e = &d.ensemble;
+    let r = &d.ranking[0];
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
+    let num = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.2}"));
+    if r.ensemble_errors.is_empty() {
+        return format!("{} packings, not judged", e.packings.len());
+    }
+    format!(
+        "{} packings: error {:.3} -> {:.3}, spreads {} -> {}, log density {} -> {}",
+        e.packings.len(),
+        mean(&e.baseline_errors),
+        mean(&r.ensemble_errors),
+        num(e.baseline_spread_misfit),
+        num(r.spread_misfit),
+        num(e.baseline_log_density),
+        num(r.log_density)
+    )
 }
 
 /// A distortion outside the catalogue, written into the measurements.

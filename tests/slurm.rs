@@ -364,14 +364,14 @@ fn a_calibration_through_slurm_equals_the_local_one() {
         &on_slurm,
     ));
     let cluster = w.as_object_mut().unwrap().remove("cluster").unwrap();
-    // the baseline, two rounds of three and the surrogate's minimum unless it was tried:
-    // a job array each
+    // the baseline, two rounds of three, the surrogate's minimum unless it was tried, and up
+    // to three rounds of one or two points for the interval: a job array each
     let history = v["history"].as_array().unwrap().len();
-    assert!(history == 7 || history == 8, "{v}");
-    assert_eq!(
-        cluster["jobs"].as_array().unwrap().len(),
-        history - 4,
-        "{cluster}"
+    assert!((7..=14).contains(&history), "{v}");
+    let jobs = cluster["jobs"].as_array().unwrap().len();
+    assert!(
+        jobs >= 3 && jobs <= history - 4 && jobs <= 7,
+        "{history} points: {cluster}"
     );
     v.as_object_mut().unwrap().remove("cluster");
     assert_eq!(

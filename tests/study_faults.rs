@@ -171,13 +171,22 @@ fn calibrate_goes_on_past_a_run_that_fails() {
     // the first round tries the thirds of [0, 1]: 2/3 is refused
     let c = calibrate::calibrate(&study, "picky", None, 3, |_| {}).unwrap();
     let failed: Vec<_> = c.history.iter().filter(|i| i.failed.is_some()).collect();
-    assert_eq!(failed.len(), 1, "{:?}", c.history);
-    assert!(failed[0].params["x"] > 0.5);
-    assert!(failed[0]
-        .failed
-        .as_ref()
-        .unwrap()
-        .contains("more than this device allows"));
+    // the interval's rounds may try the refused side again: every point that failed is one
+    // the effect refuses, and every point it accepts ran
+    assert!(!failed.is_empty(), "{:?}", c.history);
+    for f in &failed {
+        assert!(f.params["x"] > 0.5, "{:?}", c.history);
+        assert!(f
+            .failed
+            .as_ref()
+            .unwrap()
+            .contains("more than this device allows"));
+    }
+    assert!(c
+        .history
+        .iter()
+        .skip(1)
+        .all(|i| i.params["x"] > 0.5 || i.failed.is_none()));
     assert!(c.params["x"] <= 0.5, "{:?}", c.params);
     assert!(c.error_after.is_finite());
     // the JSON says which run failed

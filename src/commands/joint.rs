@@ -16,6 +16,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         batch,
         packings,
         passes,
+        interval_rounds,
     } = args;
     if start.is_some() {
         bail!(
@@ -38,6 +39,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         iterations,
         batch,
         packings,
+        interval_rounds,
     };
     let on_top = |set: &[String], folder: &str| {
         study_on_top(&lab, &study, set, &study.work.join(folder))

@@ -214,6 +214,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         batch,
         packings,
         passes: _,
+        interval_rounds,
     } = args;
     let with = with
         .into_iter()
@@ -229,6 +230,7 @@ pub(crate) fn calibrate(args: CalibrateArgs) -> Result<()> {
         iterations,
         batch,
         packings,
+        interval_rounds,
     };
     let c = sheardem::lab::calibrate::calibrate_with(&study, &with, options, |it| {
         if !json {

@@ -24,8 +24,8 @@ use crate::error::{bail, Result};
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Rounds that try further out on a side of the interval no point bounds yet.
-const PROFILE_ROUNDS: usize = 3;
+/// Rounds the interval may add at its edges, unless told otherwise.
+pub const DEFAULT_INTERVAL_ROUNDS: usize = 3;
 
 /// Packings a calibration runs every point on, unless told otherwise.
 pub const DEFAULT_PACKINGS: usize = 3;
@@ -94,6 +94,10 @@ pub struct Options {
     pub batch: usize,
     /// Packings of the ensemble (at least 1).
     pub packings: usize,
+    /// Rounds the interval may add after the search: a side no point bounds tried further
+    /// out, an edge a coarse step set halved toward the last point inside (0: the interval
+    /// from the search's points alone).
+    pub interval_rounds: usize,
 }
 
 impl Default for Options {
@@ -103,6 +107,7 @@ impl Default for Options {
             iterations: 8,
             batch: 2,
             packings: DEFAULT_PACKINGS,
+            interval_rounds: DEFAULT_INTERVAL_ROUNDS,
         }
     }
 }
@@ -308,7 +313,7 @@ pub fn calibrate_with(
     // a side of the interval no point bounds is tried further out, and an edge a coarse
     // step set is halved toward the last point inside, a few rounds at most
     let u_of = |it: &Iteration| to(it.params[p.name]);
-    for _ in 0..PROFILE_ROUNDS {
+    for _ in 0..options.interval_rounds {
         let ok = succeeded(&history);
         let Some(chosen) = choose(&ok, &u_of, (lo, hi)) else {
             break;

@@ -9,7 +9,7 @@
 //! draws to those kinds (an effect's name, `nothing`, `strain_scale`, `load_cell_offset`).
 use crate::common::*;
 use rand::{Rng, SeedableRng};
-use sheardem::lab::{calibrate, diagnose, probe::Study};
+use sheardem::lab::{calibrate, diagnose, probe::Study, stepwise};
 use sheardem::protocol::progress::Progress;
 use std::collections::BTreeMap;
 
@@ -257,7 +257,7 @@ fn one_draw(
         evidence(&d)
     );
     let Some((name, param, v)) = truth else {
-        let unclaimed = top.explained < 0.3;
+        let unclaimed = stepwise::claimed(&d).is_none();
         return Outcome {
             row: format!("{head} | - | - | - | - ({})", d.verdict),
             found: None,
@@ -316,11 +316,17 @@ fn evidence(d: &diagnose::Diagnosis) -> String {
     let r = &d.ranking[0];
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len().max(1) as f64;
     let num = |x: Option<f64>| x.map_or("-".into(), |x| format!("{x:.2}"));
+    let distortions: Vec<String> = d
+        .distortions
+        .iter()
+        .map(|x| format!("{} {:.3}: {:.2}", x.name, x.value, x.explained))
+        .collect();
+    let distortions = distortions.join(", ");
     if r.ensemble_errors.is_empty() {
-        return format!("{} packings, not judged", e.packings.len());
+        return format!("{} packings, not judged; {distortions}", e.packings.len());
     }
     format!(
-        "{} packings: error {:.3} -> {:.3}, spreads {} -> {}, log density {} -> {}",
+        "{} packings: error {:.3} -> {:.3}, spreads {} -> {}, log density {} -> {}; {distortions}",
         e.packings.len(),
         mean(&e.baseline_errors),
         mean(&r.ensemble_errors),

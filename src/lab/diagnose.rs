@@ -9,6 +9,7 @@
 //! by one at a quarter of it). Two more packings of the scenario as it is measure the scatter
 //! between packings, below which no error is explained. Runs go in parallel and share the
 //! consolidated specimen when the effect acts only during shear.
+use super::distortion::{self, Distortion};
 use super::ensemble::{judge, Judged};
 pub use super::parabola::parabola_through;
 use super::probe::{ClusterLog, Scored, Study, StudyRun, PACKING_STRIDE};
@@ -36,6 +37,10 @@ pub struct Diagnosis {
     /// The best candidates judged on the ensemble of packings, and the pairs it cannot tell
     /// apart.
     pub ensemble: Judged,
+    /// Errors of the measurement no effect describes (a strain scale, a load-cell offset),
+    /// each fitted to the scenario as it is on the ensemble's first packings: one that
+    /// matches the data as well as the best effect keeps that effect from being claimed.
+    pub distortions: Vec<Distortion>,
     /// Verdict in words.
     pub verdict: String,
     /// The quasi-static checks the host (the scenario as it is, on the model's packing)
@@ -264,7 +269,9 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     // the best candidates on the ensemble of packings
     let seeds: Vec<u64> = members.iter().map(|m| m.0).collect();
     let ensemble = judge(study, &mut ranking, &seeds, &packings, scatter, &mut failed);
-    let (unexplained, mut verdict) = verdict(&ranking, &base, scatter, &ensemble);
+    // errors of the measurement no effect describes, fitted without a run
+    let distortions = distortion::fitted(study, &packings, scatter);
+    let (unexplained, mut verdict) = verdict(&ranking, &base, scatter, &ensemble, &distortions);
     let baseline_run = StudyRun::AsIs {
         tag: "baseline".into(),
     };
@@ -283,6 +290,7 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
         ranking,
         unexplained,
         ensemble,
+        distortions,
         verdict,
         host_fails,
         failed_runs: failed,

@@ -455,6 +455,12 @@ fn grow(
     joined
 }
 
+/// Whether errors `better`, packing by packing, are lower than `worse` beyond what the
+/// packings allow ([`apart`] on their mean errors: the paired t-test).
+pub(crate) fn ahead(better: &[f64], worse: &[f64]) -> bool {
+    apart(&Standing::of_errors(better), &Standing::of_errors(worse))
+}
+
 /// Whether the packings put `better` ahead of `worse`: the difference of their standings
 /// above its one-sided 90 % bound of zero, its standard error the jackknife's over the
 /// packings they share (sqrt((n - 1) / n sum (d_i - mean d)^2) of the replicates'

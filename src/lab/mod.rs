@@ -23,6 +23,7 @@
 pub mod calibrate;
 pub mod compare;
 pub mod diagnose;
+pub mod distortion;
 pub mod ensemble;
 pub mod executor;
 mod interval;

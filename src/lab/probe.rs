@@ -559,9 +559,14 @@ impl Study {
     /// measurements: how far apart two specimens of the same model are, on the channels the
     /// measurements have (K and the rings only where they log them).
     pub fn distance(&self, a: &Scored, b: &Scored) -> f64 {
+        compare(&self.as_simulated(a), &self.as_simulated(b)).error
+    }
+
+    /// A run's channels as the measurements log them: K and the rings only where they do.
+    pub fn as_simulated(&self, s: &Scored) -> Measured {
         let with_k = self.measured.has_k();
         let with_rings = !self.measured.rings.is_empty();
-        let as_measured = |s: &Scored| Measured {
+        Measured {
             samples: s
                 .samples
                 .iter()
@@ -576,7 +581,6 @@ impl Study {
                 Vec::new()
             },
             meta: self.measured.meta.clone(),
-        };
-        compare(&as_measured(a), &as_measured(b)).error
+        }
     }
 }

@@ -52,7 +52,8 @@ pub fn claimed(d: &Diagnosis) -> Option<&Ranked> {
         return None;
     }
     let r = d.ranking.first()?;
-    (r.explained >= CLAIM_SHARE && borne_out(r, &d.ensemble)).then_some(r)
+    let rivalled = super::distortion::rival(r, &d.distortions, CLAIM_SHARE).is_some();
+    (r.explained >= CLAIM_SHARE && borne_out(r, &d.ensemble) && !rivalled).then_some(r)
 }
 
 /// Go on from `first` (the diagnosis of `study`) for up to `asked` effects in all:
@@ -200,6 +201,7 @@ mod tests {
                 grew_for: Vec::new(),
                 undecided: Vec::new(),
             },
+            distortions: Vec::new(),
             verdict: String::new(),
             host_fails: Vec::new(),
             failed_runs: Vec::new(),
@@ -226,6 +228,31 @@ mod tests {
         let erratic = vec![0.05, 0.05, 0.4];
         assert!(claimed(&on_packings(0.3, 0.1, 0.5, up, erratic.clone(), far)).is_none());
         assert!(claimed(&on_packings(0.3, 0.1, 0.5, up, erratic, Some(2.0))).is_none());
+    }
+
+    #[test]
+    fn an_error_of_the_measurement_as_good_as_the_effect_keeps_it_unclaimed() {
+        use crate::lab::distortion::Distortion;
+        let up = [Some(1.0), Some(2.0)];
+        let with = |errors: Vec<f64>, explained: f64| {
+            let mut d = diagnosis(0.3, 0.1, 0.5, up);
+            d.distortions = vec![Distortion {
+                name: "strain_scale".into(),
+                value: 1.2,
+                meaning: String::new(),
+                errors,
+                explained,
+            }];
+            d
+        };
+        // as low as the effect's on every packing: the effect is not claimed
+        assert!(claimed(&with(vec![0.1, 0.11, 0.09], 0.5)).is_none());
+        // a little higher on some packings, lower on another: the packings cannot tell
+        assert!(claimed(&with(vec![0.15, 0.08, 0.14], 0.4)).is_none());
+        // behind the effect on every packing beyond their spread: claimed
+        assert!(claimed(&with(vec![0.2, 0.21, 0.19], 0.33)).is_some());
+        // removing too little to be a claim of its own: claimed
+        assert!(claimed(&with(vec![0.1, 0.1, 0.1], 0.2)).is_some());
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Diagnose's verdict in words: the effect named, the pair the ensemble cannot tell apart,
 //! data outside every candidate's spread, or the misfit nothing in the catalogue explains.
+use super::distortion::{rival, Distortion};
 use super::ensemble::{not_borne_out, Judged};
 use super::probe::Scored;
 use super::ranking::Ranked;
@@ -17,6 +18,7 @@ pub(crate) fn verdict(
     base: &Scored,
     scatter: f64,
     ensemble: &Judged,
+    distortions: &[Distortion],
 ) -> (Vec<String>, String) {
     let e0 = base.error;
     let top = ranking.first().map_or(0.0, |r| r.explained);
@@ -33,6 +35,17 @@ pub(crate) fn verdict(
         _ if e0 <= scatter => format!(
             "the model as it is matches the measurements within the scatter between packings (error {e0:.3}, scatter {scatter:.3}): no effect is needed"
         ),
+        Some(r) if r.explained >= CLAIM_SHARE && rival(r, distortions, CLAIM_SHARE).is_some() => {
+            let d = rival(r, distortions, CLAIM_SHARE).expect("a rival");
+            format!(
+                "cannot decide between {} (removes {:.0} % of the error) and an error of the measurement, {} (removes {:.0} % on the first {} packings): no effect is claimed; check the measurement first",
+                r.effect,
+                100.0 * r.explained,
+                d.meaning,
+                100.0 * d.explained,
+                d.errors.len()
+            )
+        }
         Some(r) if r.explained >= CLAIM_SHARE => {
             let rivals: Vec<&str> = ensemble
                 .undecided
@@ -66,18 +79,36 @@ pub(crate) fn verdict(
             v
         }
         Some(r) => format!(
-            "no effect in the catalogue explains the error well (best: {}, {:.0} %){}; the unexplained misfit: {}",
+            "no effect in the catalogue explains the error well (best: {}, {:.0} %){}; the unexplained misfit: {}{}",
             r.effect,
             100.0 * r.explained,
             match outside(r, scatter) {
                 Some(why) => format!(": the data lie outside every candidate's spread (the best: {why})"),
                 None => String::new(),
             },
-            if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") }
+            if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") },
+            match best_distortion(distortions) {
+                Some(d) => format!(
+                    "; an error of the measurement matches it: {} (removes {:.0} % on the first {} packings)",
+                    d.meaning,
+                    100.0 * d.explained,
+                    d.errors.len()
+                ),
+                None => String::new(),
+            }
         ),
         None => "every catalogue effect is already in the scenario".into(),
     };
     (unexplained, verdict)
+}
+
+/// The distortion of the measurements that removes most of the error, where it removes at
+/// least [`CLAIM_SHARE`].
+fn best_distortion(distortions: &[Distortion]) -> Option<&Distortion> {
+    distortions
+        .iter()
+        .filter(|d| d.explained >= CLAIM_SHARE)
+        .max_by(|a, b| a.explained.total_cmp(&b.explained))
 }
 
 /// Why the data lie outside the best candidate's spread, when they do: the measurements
@@ -147,7 +178,7 @@ mod tests {
             packings: vec![1, 2, 3],
             ..Judged::default()
         };
-        let say = |errors: Vec<f64>| verdict(&[judged(errors, None)], &base, 0.1, &ensemble).1;
+        let say = |errors: Vec<f64>| verdict(&[judged(errors, None)], &base, 0.1, &ensemble, &[]).1;
         let doubt = say(vec![0.05, 0.05, 0.35]);
         assert!(
             doubt.starts_with("most likely missing: e")
@@ -156,6 +187,22 @@ mod tests {
         );
         let plain = say(vec![0.14, 0.15, 0.16]);
         assert!(!plain.contains("bear it out"), "{plain}");
+        // a strain scale that matches the data as well names no effect
+        let scale = crate::lab::distortion::Distortion {
+            name: "strain_scale".into(),
+            value: 1.2,
+            meaning: "the logged strain 1.200 times the true one".into(),
+            errors: vec![0.15, 0.14, 0.16],
+            explained: 0.5,
+        };
+        let judged_plain = judged(vec![0.14, 0.15, 0.16], None);
+        let v = verdict(&[judged_plain], &base, 0.1, &ensemble, &[scale]).1;
+        assert!(
+            v.starts_with("cannot decide between e")
+                && v.contains("the logged strain 1.200 times")
+                && v.contains("no effect is claimed"),
+            "{v}"
+        );
     }
 
     fn series() -> crate::lab::measured::Measured {

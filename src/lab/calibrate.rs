@@ -15,7 +15,7 @@
 //! ([`super::interval`]); a side no point bounds yet is tried further out. Switches are
 //! compared on against off on the ensemble. Every evaluation is in the history with its
 //! errors and the scatter between its packings.
-use super::interval::{next_points, prediction_half_width, Profile};
+use super::interval::{next_points, prediction_half_width, untried, Profile};
 use super::parabola::surrogate_minimum;
 use super::probe::{ClusterLog, Study};
 use super::search::{bracket, first_round, grown, refine_round};
@@ -325,7 +325,13 @@ pub fn calibrate_with(
             pts: &pts,
             centre: u_of(chosen),
         };
-        let next = next_points(&profile, (floor, ceiling), hi - lo);
+        // a point tried before (one whose runs failed, which the profile does not hold)
+        // is not tried again
+        let next = untried(
+            next_points(&profile, (floor, ceiling), hi - lo),
+            &tried,
+            hi - lo,
+        );
         if next.is_empty() {
             break;
         }

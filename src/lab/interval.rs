@@ -88,6 +88,14 @@ pub(super) fn next_points(profile: &Profile, (floor, ceiling): (f64, f64), width
     next
 }
 
+/// The points of `next` not tried before (`tried` on the search's scale, failed points
+/// included), to within a billionth of `width`.
+pub(super) fn untried(next: Vec<f64>, tried: &[(f64, f64)], width: f64) -> Vec<f64> {
+    next.into_iter()
+        .filter(|u| !tried.iter().any(|t| (t.0 - u).abs() <= 1e-9 * width))
+        .collect()
+}
+
 /// The 90 % prediction interval's half-width for one more packing from the packings' own
 /// estimates `own` (infinite for one packing).
 pub(super) fn prediction_half_width(own: &[f64]) -> f64 {
@@ -161,6 +169,16 @@ mod tests {
             centre: 0.0,
         };
         assert_eq!(next_points(&p, (-10.0, 10.0), 2.0), vec![4.5]);
+    }
+
+    #[test]
+    fn a_point_tried_before_is_not_proposed_again() {
+        // the side beyond 0.29 stays open while its one point there failed: the same point
+        // comes up again, and is dropped
+        let tried = [(0.1483, 0.09), (0.2905, 0.15), (0.4327, f64::INFINITY)];
+        let next = untried(vec![0.4327, 0.0], &tried, 1.0);
+        assert_eq!(next, vec![0.0]);
+        assert_eq!(untried(vec![0.43], &tried, 1.0), vec![0.43]);
     }
 
     #[test]

@@ -249,8 +249,9 @@ fn one_draw(
         d.verdict
     );
     let top = &d.ranking[0];
+    let claim = stepwise::claimed(&d).map_or("nothing", |r| r.effect.as_str());
     let head = format!(
-        "{label} | {lab_seed} | {:.1} % | {} {:.2} | {}",
+        "{label} | {lab_seed} | {:.1} % | {} {:.2} | {}; claims {claim}",
         100.0 * noise,
         top.effect,
         top.explained,

@@ -137,7 +137,8 @@ pub fn fitted(study: &Study, packings: &[Scored], scatter: f64) -> Vec<Distortio
         -OFFSET_SHARE * s0,
         OFFSET_SHARE * s0,
     ));
-    let e0 = errors_of(study, packings, undo_strain_scale, 1.0).0;
+    // the scenario as it is against the measurements as logged
+    let e0 = errors_of(study, packings, |m, _| m.clone(), 0.0).0;
     kinds
         .into_iter()
         .map(|(name, undo, lo, hi)| {
@@ -148,10 +149,8 @@ pub fn fitted(study: &Study, packings: &[Scored], scatter: f64) -> Vec<Distortio
             let at_end = (value - lo).min(hi - value) < 0.01 * (hi - lo);
             let explained = if at_end {
                 0.0
-            } else if e0 > 0.0 {
-                ((e0 - e.max(scatter)) / e0).clamp(0.0, 1.0)
             } else {
-                0.0
+                super::ranking::share_removed(e0, e, scatter)
             };
             let meaning = match name {
                 "strain_scale" => format!(
@@ -206,7 +205,8 @@ pub fn rival<'a>(
 
 #[cfg(test)]
 mod tests {
-    use super::{minimise, undo_load_cell_offset, undo_strain_scale};
+    use super::{minimise, undo_load_cell_offset, undo_strain_scale, STRAIN_SCALES};
+    use crate::lab::compare::compare;
     use crate::lab::measured::{Measured, Metadata, Sample};
 
     fn logged() -> Measured {
@@ -240,6 +240,35 @@ mod tests {
         assert_eq!(m.meta.sigma_v0_kpa, Some(100.0));
         // r_u from sigma'_v is unchanged by an offset read in sigma'_v0 too
         assert_eq!(m.ru(&m.samples[2]), 0.0);
+    }
+
+    #[test]
+    fn a_known_distortion_is_fitted_back_through_compare() {
+        // the true record, then logged with its strain 1.2 times too large and a load cell
+        // 15 kPa high: undoing each by the value the minimiser finds gives the truth back
+        let mut truth = logged();
+        for (i, x) in truth.samples.iter_mut().enumerate() {
+            x.tau_kpa = 30.0 * (1.0 - (-(i as f64) / 1.5).exp());
+            x.sigma_v_kpa = 120.0 - 8.0 * i as f64;
+        }
+        let mut scaled = truth.clone();
+        for x in &mut scaled.samples {
+            x.gamma_pct *= 1.2;
+        }
+        let s = minimise(
+            |v| compare(&undo_strain_scale(&scaled, v), &truth).error,
+            STRAIN_SCALES.0,
+            STRAIN_SCALES.1,
+        );
+        // a wrong sense (1/1.2 = 0.833) or a sqrt(1.2) would miss by far more
+        assert!((s - 1.2).abs() < 0.01, "{s}");
+        let offset = undo_load_cell_offset(&truth, -15.0);
+        let c = minimise(
+            |v| compare(&undo_load_cell_offset(&offset, v), &truth).error,
+            -36.0,
+            36.0,
+        );
+        assert!((c - 15.0).abs() < 0.1, "{c}");
     }
 
     #[test]

@@ -310,11 +310,7 @@ fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, judged: &Judged, 
     for (&i, e) in errors {
         let r = &mut ranking[i];
         let mean_e = mean(e);
-        r.explained = if e0 > 0.0 {
-            ((e0 - mean_e.max(scatter)) / e0).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        r.explained = super::ranking::share_removed(e0, mean_e, scatter);
         let members: Vec<&Comparison> = m.candidates[&i].iter().collect();
         r.spread_misfit = spread::misfit(&members);
         r.log_density = spread::log_density(&members);

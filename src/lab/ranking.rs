@@ -87,11 +87,7 @@ pub(crate) fn rank(
             let (k, x) = parabola[info.name];
             BTreeMap::from([(k.to_string(), x)])
         };
-        let explained = if e0 > 0.0 {
-            ((e0 - best.1.error.max(scatter)) / e0).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
+        let explained = share_removed(e0, best.1.error, scatter);
         let ch = |s: &Scored| s.comparison.channels;
         let (b, a) = (ch(base), ch(&best.1));
         let why = if explained < 0.1 {
@@ -142,4 +138,15 @@ pub(crate) fn rank(
             .then(a.error.total_cmp(&b.error))
     });
     ranking
+}
+
+/// The share of error `e0` that error `e` removes above the scatter between packings (error
+/// below the scatter explains nothing): what every candidate's and distortion's `explained`
+/// is.
+pub(crate) fn share_removed(e0: f64, e: f64, scatter: f64) -> f64 {
+    if e0 > 0.0 {
+        ((e0 - e.max(scatter)) / e0).clamp(0.0, 1.0)
+    } else {
+        0.0
+    }
 }

@@ -22,6 +22,9 @@ pub(crate) fn verdict(
 ) -> (Vec<String>, String) {
     let e0 = base.error;
     let top = ranking.first().map_or(0.0, |r| r.explained);
+    let rivalled = ranking
+        .first()
+        .and_then(|r| rival(r, distortions, CLAIM_SHARE));
     let unexplained: Vec<String> = if top < CLAIM_SHARE {
         base.comparison
             .fails_at
@@ -35,8 +38,8 @@ pub(crate) fn verdict(
         _ if e0 <= scatter => format!(
             "the model as it is matches the measurements within the scatter between packings (error {e0:.3}, scatter {scatter:.3}): no effect is needed"
         ),
-        Some(r) if r.explained >= CLAIM_SHARE && rival(r, distortions, CLAIM_SHARE).is_some() => {
-            let d = rival(r, distortions, CLAIM_SHARE).expect("a rival");
+        Some(r) if r.explained >= CLAIM_SHARE && rivalled.is_some() => {
+            let d = rivalled.expect("matched");
             format!(
                 "cannot decide between {} (removes {:.0} % of the error) and an error of the measurement, {} (removes {:.0} % on the first {} packings): no effect is claimed; check the measurement first",
                 r.effect,

@@ -18,7 +18,8 @@
 //! - [`lab`]: the lab workflow (measured data, synth, compare, diagnose, calibrate);
 //! - [`report`]: one self-contained HTML page of a run or a diagnosis;
 //! - [`table`]: strict reading of the CSV tables users hand in;
-//! - [`bench`](mod@bench): the `ringpack` benchmark.
+//! - [`bench`](mod@bench): the `ringpack` benchmark;
+//! - [`build_id`](mod@build_id): which build made a run.
 //!
 //! Contact laws themselves live in the `contact` crate; this crate only evaluates them.
 
@@ -26,6 +27,7 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
 pub mod bench;
+pub mod build_id;
 pub mod device;
 pub mod effects;
 pub mod engine;

@@ -126,6 +126,27 @@ fn damaged_or_foreign_checkpoints_are_refused() {
         )),
         "{err}"
     );
+    // written by another build (the digest in its build line changed, same length): refused,
+    // naming both builds
+    let at = original
+        .windows(7)
+        .position(|w| w == b" build ")
+        .expect("the checkpoint names its build")
+        + 7;
+    let mut other = original.clone();
+    for b in &mut other[at..at + 16] {
+        *b = if *b == b'0' { b'1' } else { b'0' };
+    }
+    let theirs = String::from_utf8(other[at - 21..at + 16].to_vec()).unwrap();
+    std::fs::write(&ck, &other).unwrap();
+    let o = resume("shear.target_strain_pct=0.2");
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&format!("was written by {theirs}, and this is sheardem "))
+            && err.contains("without --resume"),
+        "{err}"
+    );
     std::fs::write(&ck, &original).unwrap();
     // damaged
     let mut bytes = std::fs::read(&ck).unwrap();

@@ -116,6 +116,25 @@ fn diagnose_replaces_a_packing_that_fails_and_reuses_finished_runs() {
     assert_eq!(third.reused(), 1);
     assert!(!work.join("calibrate-before").exists());
     assert_eq!(before.error.to_bits(), d.baseline_error.to_bits());
+    // a run another build made is not taken: the key names the build
+    let key = work.join("baseline/run.key");
+    let written = std::fs::read_to_string(&key).unwrap();
+    let build = sheardem::build_id::build_id();
+    assert!(written.ends_with(&format!("{build}\n")), "{written}");
+    std::fs::write(
+        &key,
+        written.replace(build, "sheardem 0.0.1 build 0123456789abcdef"),
+    )
+    .unwrap();
+    let fourth = study();
+    let rerun = fourth
+        .score_run(&sheardem::lab::probe::StudyRun::AsIs {
+            tag: "calibrate-before".into(),
+        })
+        .unwrap();
+    assert_eq!(fourth.reused(), 0);
+    assert!(work.join("calibrate-before/run.key").exists());
+    assert_eq!(rerun.error.to_bits(), d.baseline_error.to_bits());
 }
 
 /// A user's effect that refuses parameters above 0.5, as an effect may refuse a value its

@@ -63,6 +63,29 @@ fn a_sweep_runs_the_product_writes_its_table_and_reuses_finished_runs() {
         std::fs::read(out.join("run-001/summary.json")).unwrap(),
         before
     );
+    // a run another build made is made again: its key names the build
+    let s: serde_json::Value = serde_json::from_slice(&before).unwrap();
+    let build = s["sheardem"].as_str().unwrap().to_string();
+    assert!(
+        build.starts_with("sheardem ") && build.contains(" build "),
+        "{build}"
+    );
+    let other = rows
+        .iter()
+        .map(|r| &r["run"])
+        .find(|r| *r != "run-001")
+        .unwrap();
+    let key = out.join(other).join("sweep.key");
+    let written = std::fs::read_to_string(&key).unwrap();
+    assert!(written.contains(&build), "{written}");
+    std::fs::write(
+        &key,
+        written.replace(&build, "sheardem 0.0.1 build 0123456789abcdef"),
+    )
+    .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&sheardem_ok(&args)).unwrap();
+    assert_eq!(v["reused"].as_u64(), Some(1));
+    assert_eq!(std::fs::read_to_string(&key).unwrap(), written);
 }
 
 #[test]

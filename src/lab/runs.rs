@@ -87,9 +87,14 @@ impl Study {
     }
 
     /// What identifies a run of this study: what it ran, the scenario as written, the
-    /// model's packing seed.
+    /// model's packing seed, the build that makes it.
     pub(super) fn run_key(&self, key: &str) -> String {
-        format!("{key}\nseed {}\n{:?}\n", self.model_seed(), self.scenario)
+        format!(
+            "{key}\nseed {}\n{:?}\n{}\n",
+            self.model_seed(),
+            self.scenario,
+            crate::build_id::build_id()
+        )
     }
 
     /// The folder and channels of a run that finished with the same key: in sub-folder

@@ -134,9 +134,10 @@ impl SweepSpec {
     }
 }
 
-/// What a run is, as its `sweep.key` holds it.
+/// What a run is, as its `sweep.key` holds it: the run, then the build that makes it.
 fn key_of(run: &SweepRun) -> String {
-    serde_json::to_string_pretty(run).expect("a sweep run serialises") + "\n"
+    let run = serde_json::to_string_pretty(run).expect("a sweep run serialises");
+    format!("{run}\n{}\n", crate::build_id::build_id())
 }
 
 /// The summary of a run that finished with the same key, if there is one.

@@ -16,8 +16,9 @@ use std::path::Path;
 /// every change to what a checkpoint holds (3: the shear loop counts its unloaded rows; 4:
 /// a slot's force and its contact state are kept apart; 5: bodies keep their dashpot
 /// coefficient, servos whether they count it; 6: a pair slot keeps only its second particle's
-/// share of the output; 7: what the radius expansion went through).
-pub const CHECKPOINT_FORMAT: u32 = 7;
+/// share of the output; 7: what the radius expansion went through; 8: the build that wrote
+/// it).
+pub const CHECKPOINT_FORMAT: u32 = 8;
 const CHECKPOINT_MAGIC: &str = "sheardem-checkpoint";
 
 /// State of one wall in a checkpoint (its shape comes from the scenario).
@@ -63,6 +64,9 @@ struct Checkpoint {
     magic: String,
     format: u32,
     fingerprint: String,
+    /// [`crate::build_id::build_id`] of the build that wrote it: only that build goes on
+    /// from it byte for byte.
+    build: String,
     seed: u64,
     best_mu: f64,
     tries: usize,
@@ -115,6 +119,7 @@ impl ConsolidatedSpecimen {
             magic: CHECKPOINT_MAGIC.into(),
             format: CHECKPOINT_FORMAT,
             fingerprint: fingerprint.into(),
+            build: crate::build_id::build_id().into(),
             seed: self.seed,
             best_mu: self.best_mu,
             tries: self.tries,
@@ -231,6 +236,15 @@ impl ConsolidatedSpecimen {
             bail!(
                 "{} was written for another scenario, seed or --set overrides; run again without --resume or with the same arguments",
                 path.display()
+            );
+        }
+        if ck.build != crate::build_id::build_id() {
+            bail!(
+                "{} was written by {}, and this is {}: only the build that wrote a checkpoint goes on from it \
+                 as an uninterrupted run would; run again without --resume, or resume with that build",
+                path.display(),
+                ck.build,
+                crate::build_id::build_id()
             );
         }
         let st = stages(sc, scenario_dir, ck.seed)?;

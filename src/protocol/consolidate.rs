@@ -322,6 +322,7 @@ impl ConsolidatedSpecimen {
             steps: w.steps,
             wall_s: self.elapsed_s,
             warnings: self.warnings.clone(),
+            sheardem: crate::build_id::build_id().to_string(),
         }
     }
 }
@@ -363,6 +364,8 @@ pub struct PreparationSummary {
     pub wall_s: f64,
     /// Notes: a generation volume lowered, a missed target, an increment ended short.
     pub warnings: Vec<String>,
+    /// The build that made it ([`crate::build_id::build_id`]).
+    pub sheardem: String,
 }
 
 /// Prepare and consolidate a specimen (with void-ratio targeting).

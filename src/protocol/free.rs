@@ -25,6 +25,8 @@ pub struct FreeSummary {
     pub energy_final_j: f64,
     /// Neighbour-list builds.
     pub neighbour_builds: u64,
+    /// The build that made the run ([`crate::build_id::build_id`]).
+    pub sheardem: String,
 }
 
 /// Run `problem`, writing `particles.csv`, `contacts.csv` and `summary.json` in `dir`.
@@ -79,6 +81,7 @@ pub fn run(mut problem: FreeProblem, dir: &Path) -> Result<FreeSummary> {
         energy_initial_j: e0,
         energy_final_j: e1,
         neighbour_builds: engine.neighbours.builds,
+        sheardem: crate::build_id::build_id().to_string(),
     };
     write_atomic(
         &dir.join("summary.json"),

@@ -74,6 +74,8 @@ pub struct ShearSummary {
     pub start_height_m: f64,
     /// What the kept preparation's radius expansion went through.
     pub expansion: super::prepare::ExpansionStats,
+    /// The build that made the run ([`crate::build_id::build_id`]).
+    pub sheardem: String,
 }
 
 /// Everything a run needs.
@@ -237,6 +239,7 @@ fn shear_with(
         resumed_at_step,
         start_height_m: st.start_height,
         expansion: specimen.state.expansion,
+        sheardem: crate::build_id::build_id().to_string(),
     };
     write_atomic(
         &out.join("summary.json"),

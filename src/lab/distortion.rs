@@ -180,27 +180,35 @@ pub fn fitted(study: &Study, packings: &[Scored], scatter: f64) -> Vec<Distortio
         .collect()
 }
 
+/// Of `distortions`, the one that removes most of the error, where it removes at least
+/// `share` of it.
+pub fn strongest<'a>(
+    distortions: impl IntoIterator<Item = &'a Distortion>,
+    share: f64,
+) -> Option<&'a Distortion> {
+    distortions
+        .into_iter()
+        .filter(|d| d.explained >= share)
+        .max_by(|a, b| a.explained.total_cmp(&b.explained))
+}
+
 /// The distortion that matches the measurements as well as candidate `top` (judged on the
-/// ensemble, whose first packings the distortions were fitted on): removing at least
-/// `share` of the error, and not behind `top` beyond what the packings allow (the paired
-/// t-test of [`super::ensemble::ahead`] on the packings both ran on). Of several, the one
-/// that removes most.
+/// ensemble, whose first packings the distortions were fitted on): the [`strongest`] of
+/// those not behind `top` beyond what the packings allow (the paired t-test of
+/// [`super::ensemble::ahead`] on the packings both ran on).
 pub fn rival<'a>(
     top: &Ranked,
     distortions: &'a [Distortion],
     share: f64,
 ) -> Option<&'a Distortion> {
-    distortions
-        .iter()
-        .filter(|d| d.explained >= share)
-        .filter(|d| {
-            let n = d.errors.len().min(top.ensemble_errors.len());
-            if n == 0 {
-                return d.explained >= top.explained;
-            }
-            !super::ensemble::ahead(&top.ensemble_errors[..n], &d.errors[..n])
-        })
-        .max_by(|a, b| a.explained.total_cmp(&b.explained))
+    let not_behind = |d: &&Distortion| {
+        let n = d.errors.len().min(top.ensemble_errors.len());
+        if n == 0 {
+            return d.explained >= top.explained;
+        }
+        !super::ensemble::ahead(&top.ensemble_errors[..n], &d.errors[..n])
+    };
+    strongest(distortions.iter().filter(not_behind), share)
 }
 
 #[cfg(test)]
@@ -281,5 +289,44 @@ mod tests {
         // a minimum beyond the range: its end
         let x = minimise(|x| (x - 5.0).powi(2), 0.5, 2.0);
         assert!((x - 2.0).abs() < 1e-9, "{x}");
+    }
+
+    #[test]
+    fn a_rival_is_the_strongest_distortion_not_behind_the_effect_packing_by_packing() {
+        use super::{rival, strongest, Distortion};
+        let d = |name: &str, explained: f64, errors: Vec<f64>| Distortion {
+            name: name.into(),
+            value: 1.0,
+            meaning: name.into(),
+            errors,
+            explained,
+        };
+        let top = crate::lab::ranking::Ranked {
+            effect: "e".into(),
+            explained: 0.5,
+            estimate: Default::default(),
+            why: String::new(),
+            error: 0.1,
+            ensemble_errors: vec![0.10, 0.11, 0.09],
+            spread_misfit: None,
+            log_density: None,
+        };
+        // the stronger one lies behind the effect on every packing by far more than their
+        // spread; the weaker matches it
+        let behind = d("behind", 0.6, vec![0.20, 0.22, 0.21]);
+        let level = d("level", 0.45, vec![0.10, 0.12, 0.09]);
+        let weak = d("weak", 0.2, vec![0.10, 0.11, 0.09]);
+        let all = [behind, level, weak];
+        assert_eq!(
+            strongest(&all, 0.3).map(|d| d.name.as_str()),
+            Some("behind")
+        );
+        assert_eq!(strongest(&all, 0.7).map(|d| d.name.as_str()), None);
+        assert_eq!(
+            rival(&top, &all, 0.3).map(|d| d.name.as_str()),
+            Some("level")
+        );
+        // below the claim share nothing rivals
+        assert!(rival(&top, &all, 0.5).is_none());
     }
 }

@@ -1,6 +1,6 @@
 //! Diagnose's verdict in words: the effect named, the pair the ensemble cannot tell apart,
 //! data outside every candidate's spread, or the misfit nothing in the catalogue explains.
-use super::distortion::{rival, Distortion};
+use super::distortion::{rival, strongest, Distortion};
 use super::ensemble::{not_borne_out, Judged};
 use super::probe::Scored;
 use super::ranking::Ranked;
@@ -90,7 +90,7 @@ pub(crate) fn verdict(
                 None => String::new(),
             },
             if unexplained.is_empty() { "spread over the whole test".to_string() } else { unexplained.join("; ") },
-            match best_distortion(distortions) {
+            match strongest(distortions, CLAIM_SHARE) {
                 Some(d) => format!(
                     "; an error of the measurement matches it: {} (removes {:.0} % on the first {} packings)",
                     d.meaning,
@@ -103,15 +103,6 @@ pub(crate) fn verdict(
         None => "every catalogue effect is already in the scenario".into(),
     };
     (unexplained, verdict)
-}
-
-/// The distortion of the measurements that removes most of the error, where it removes at
-/// least [`CLAIM_SHARE`].
-fn best_distortion(distortions: &[Distortion]) -> Option<&Distortion> {
-    distortions
-        .iter()
-        .filter(|d| d.explained >= CLAIM_SHARE)
-        .max_by(|a, b| a.explained.total_cmp(&b.explained))
 }
 
 /// Why the data lie outside the best candidate's spread, when they do: the measurements

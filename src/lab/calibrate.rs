@@ -284,12 +284,7 @@ pub fn calibrate_with(
             refine_round(&tried, (lo, hi), batch, left)
         };
         let round: Vec<f64> = round.into_iter().take(left).collect();
-        let xs: Vec<Option<f64>> = round.iter().map(|u| Some(from(*u))).collect();
-        for (u, it) in round.iter().zip(ens.eval(&xs, history.len(), false)) {
-            report(&it);
-            tried.push((*u, it.error));
-            history.push(it);
-        }
+        evaluate(&ens, &round, from, (&mut tried, &mut history), &mut report);
         left -= round.len();
         // the best at the bracket's edge: the error has not turned, so the bracket grows
         // four times its width on that side, within the parameter's range
@@ -302,13 +297,13 @@ pub fn calibrate_with(
         .iter()
         .any(|t| (t.0 - u_star).abs() <= 1e-9 * (hi - lo))
     {
-        let it = ens
-            .eval(&[Some(from(u_star))], history.len(), false)
-            .pop()
-            .expect("one point");
-        report(&it);
-        tried.push((u_star, it.error));
-        history.push(it);
+        evaluate(
+            &ens,
+            &[u_star],
+            from,
+            (&mut tried, &mut history),
+            &mut report,
+        );
     }
     // a side of the interval no point bounds is tried further out, and an edge a coarse
     // step set is halved toward the last point inside, a few rounds at most
@@ -335,12 +330,7 @@ pub fn calibrate_with(
         if next.is_empty() {
             break;
         }
-        let xs: Vec<Option<f64>> = next.iter().map(|u| Some(from(*u))).collect();
-        for (u, it) in next.iter().zip(ens.eval(&xs, history.len(), false)) {
-            report(&it);
-            tried.push((*u, it.error));
-            history.push(it);
-        }
+        evaluate(&ens, &next, from, (&mut tried, &mut history), &mut report);
     }
     // an estimate at an edge the range goes beyond: the interval stays open on that side
     let open = grown(&tried, (lo, hi), (floor, ceiling));
@@ -352,6 +342,24 @@ pub fn calibrate_with(
         open: (open.0 < lo, open.1 > hi),
     };
     finish(effect, &ens, history, left_out, Some(spread))
+}
+
+/// Run the points `us` (on the search's scale; `from` takes them to the parameter's) on the
+/// ensemble as one batch, reporting each and adding it to what was `tried` (point and error)
+/// and to the `history`.
+fn evaluate(
+    ens: &Ensemble,
+    us: &[f64],
+    from: impl Fn(f64) -> f64,
+    (tried, history): (&mut Vec<(f64, f64)>, &mut Vec<Iteration>),
+    report: &mut impl FnMut(&Iteration),
+) {
+    let xs: Vec<Option<f64>> = us.iter().map(|u| Some(from(*u))).collect();
+    for (u, it) in us.iter().zip(ens.eval(&xs, history.len(), false)) {
+        report(&it);
+        tried.push((*u, it.error));
+        history.push(it);
+    }
 }
 
 /// What [`finish`] needs to give a parameter's interval.

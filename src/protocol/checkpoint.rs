@@ -210,43 +210,7 @@ impl ConsolidatedSpecimen {
         path: &Path,
         fingerprint: &str,
     ) -> Result<(Self, Option<ShearLoop>)> {
-        let bytes = std::fs::read(path)
-            .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
-        let damaged = |e: bincode::Error| {
-            crate::input_error!(
-                "{} is damaged or not a sheardem checkpoint ({e})",
-                path.display()
-            )
-        };
-        // the head first: a file of another format has another layout after it, and must be
-        // refused for its format, not reported as damaged
-        let head: CheckpointHead = bincode::deserialize(&bytes).map_err(damaged)?;
-        if head.magic != CHECKPOINT_MAGIC {
-            bail!("{} is not a sheardem checkpoint", path.display());
-        }
-        if head.format != CHECKPOINT_FORMAT {
-            bail!(
-                "{} has checkpoint format {}, this build reads format {CHECKPOINT_FORMAT}; run again without --resume",
-                path.display(),
-                head.format
-            );
-        }
-        let ck: Checkpoint = bincode::deserialize(&bytes).map_err(damaged)?;
-        if ck.fingerprint != fingerprint {
-            bail!(
-                "{} was written for another scenario, seed or --set overrides; run again without --resume or with the same arguments",
-                path.display()
-            );
-        }
-        if ck.build != crate::build_id::build_id() {
-            bail!(
-                "{} was written by {}, and this is {}: only the build that wrote a checkpoint goes on from it \
-                 as an uninterrupted run would; run again without --resume, or resume with that build",
-                path.display(),
-                ck.build,
-                crate::build_id::build_id()
-            );
-        }
+        let ck = read_checkpoint(path, fingerprint)?;
         let st = stages(sc, scenario_dir, ck.seed)?;
         let (mut world, mut device) = st.initial(1.0)?;
         if world.particles.len() != ck.particles.len()
@@ -324,4 +288,47 @@ impl ConsolidatedSpecimen {
             ck.shear,
         ))
     }
+}
+
+/// Read the checkpoint at `path` and check that it is one, of this format, written by this
+/// build for `fingerprint`; each refusal names the file and what to do.
+fn read_checkpoint(path: &Path, fingerprint: &str) -> Result<Checkpoint> {
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let damaged = |e: bincode::Error| {
+        crate::input_error!(
+            "{} is damaged or not a sheardem checkpoint ({e})",
+            path.display()
+        )
+    };
+    // the head first: a file of another format has another layout after it, and must be
+    // refused for its format, not reported as damaged
+    let head: CheckpointHead = bincode::deserialize(&bytes).map_err(damaged)?;
+    if head.magic != CHECKPOINT_MAGIC {
+        bail!("{} is not a sheardem checkpoint", path.display());
+    }
+    if head.format != CHECKPOINT_FORMAT {
+        bail!(
+            "{} has checkpoint format {}, this build reads format {CHECKPOINT_FORMAT}; run again without --resume",
+            path.display(),
+            head.format
+        );
+    }
+    let ck: Checkpoint = bincode::deserialize(&bytes).map_err(damaged)?;
+    if ck.fingerprint != fingerprint {
+        bail!(
+            "{} was written for another scenario, seed or --set overrides; run again without --resume or with the same arguments",
+            path.display()
+        );
+    }
+    if ck.build != crate::build_id::build_id() {
+        bail!(
+            "{} was written by {}, and this is {}: only the build that wrote a checkpoint goes on from it \
+             as an uninterrupted run would; run again without --resume, or resume with that build",
+            path.display(),
+            ck.build,
+            crate::build_id::build_id()
+        );
+    }
+    Ok(ck)
 }

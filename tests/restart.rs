@@ -137,7 +137,11 @@ fn damaged_or_foreign_checkpoints_are_refused() {
     for b in &mut other[at..at + 16] {
         *b = if *b == b'0' { b'1' } else { b'0' };
     }
-    let theirs = String::from_utf8(other[at - 21..at + 16].to_vec()).unwrap();
+    // the build line's prefix, `sheardem VERSION build `, is every build's
+    let build = sheardem::build_id::build_id();
+    let prefix = &build[..build.find(" build ").unwrap() + 7];
+    let theirs = String::from_utf8(other[at - prefix.len()..at + 16].to_vec()).unwrap();
+    assert!(theirs.starts_with(prefix), "{theirs}");
     std::fs::write(&ck, &other).unwrap();
     let o = resume("shear.target_strain_pct=0.2");
     assert!(!o.status.success());

@@ -107,12 +107,14 @@ fn diagnose_replaces_a_packing_that_fails_and_reuses_finished_runs() {
     assert_eq!(again.failed_runs.len(), 2);
     // a run asked for under another name in the same directory (calibrate's
     // `calibrate-before` is diagnose's `baseline`) is taken from the folder that holds it
-    let third = study();
-    let before = third
-        .score_run(&sheardem::lab::probe::StudyRun::AsIs {
+    let calibrate_before = |s: &Study| {
+        s.score_run(&sheardem::lab::probe::StudyRun::AsIs {
             tag: "calibrate-before".into(),
         })
-        .unwrap();
+        .unwrap()
+    };
+    let third = study();
+    let before = calibrate_before(&third);
     assert_eq!(third.reused(), 1);
     assert!(!work.join("calibrate-before").exists());
     assert_eq!(before.error.to_bits(), d.baseline_error.to_bits());
@@ -127,11 +129,7 @@ fn diagnose_replaces_a_packing_that_fails_and_reuses_finished_runs() {
     )
     .unwrap();
     let fourth = study();
-    let rerun = fourth
-        .score_run(&sheardem::lab::probe::StudyRun::AsIs {
-            tag: "calibrate-before".into(),
-        })
-        .unwrap();
+    let rerun = calibrate_before(&fourth);
     assert_eq!(fourth.reused(), 0);
     assert!(work.join("calibrate-before/run.key").exists());
     assert_eq!(rerun.error.to_bits(), d.baseline_error.to_bits());

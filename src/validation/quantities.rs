@@ -20,7 +20,7 @@ use super::RunData;
 use crate::report::Table;
 
 /// Every quantity [`compute`] knows.
-pub const KNOWN: [&str; 20] = [
+pub const KNOWN: [&str; 21] = [
     "phi_peak_deg",
     "phi_pt_deg",
     "phi_ultimate_deg",
@@ -39,6 +39,7 @@ pub const KNOWN: [&str; 20] = [
     "gamma_max_after_10_cycles_pct",
     "ring_profile_error_0.5pct",
     "ring_profile_error_3.75pct",
+    "ring_movement_after_0.5pct",
     "stress_ratio_hardening_after_3.75pct",
     "tau_softening_after_peak",
 ];
@@ -106,6 +107,7 @@ pub fn compute(quantity: &str, run: &RunData) -> Option<f64> {
         }
         "ring_profile_error_0.5pct" => ring_profile_error(run, 0.5),
         "ring_profile_error_3.75pct" => ring_profile_error(run, 3.75),
+        "ring_movement_after_0.5pct" => ring_movement(run, 0.5, 3.75),
         "stress_ratio_hardening_after_3.75pct" if monotonic && reached(s, TEN_PCT) => {
             let (g, tau, sv) = (s.col("gamma_pct"), s.col("tau_kpa"), s.col("sigma_v_kpa"));
             let i = g.iter().position(|x| *x >= 3.75)?;
@@ -196,6 +198,35 @@ fn friction_angle(s: &Table, which: &str) -> Option<f64> {
 /// The ring profile's RMS departure from ideal simple shear at the output row nearest
 /// `gamma` (%), over the cap's displacement.
 fn ring_profile_error(run: &RunData, gamma: f64) -> Option<f64> {
+    let h_mm = run.summary["height_m"].as_f64()? * 1e3;
+    let (u_cap, rings) = thin_rings_at(run, gamma)?;
+    let sum: f64 = rings
+        .iter()
+        .map(|(z, ux)| ((ux - u_cap * (1.0 - z / h_mm)) / u_cap).powi(2))
+        .sum();
+    (!rings.is_empty()).then(|| (sum / rings.len() as f64).sqrt())
+}
+
+/// How far the thin rings move from strain `from` to strain `to` (%), over the cap's
+/// displacement between them: the RMS over the rings, 0 for a profile frozen in place, 1
+/// for rings that follow the cap.
+fn ring_movement(run: &RunData, from: f64, to: f64) -> Option<f64> {
+    let (u0, a) = thin_rings_at(run, from)?;
+    let (u1, b) = thin_rings_at(run, to)?;
+    if a.len() != b.len() || a.is_empty() {
+        return None;
+    }
+    let sum: f64 = a
+        .iter()
+        .zip(&b)
+        .map(|(p, q)| ((q.1 - p.1) / (u1 - u0)).powi(2))
+        .sum();
+    Some((sum / a.len() as f64).sqrt())
+}
+
+/// The cap's displacement (mm) at the ring output row nearest strain `gamma` (%), within a
+/// tenth of it, and the rings that do not move with a cap there: (z, ux) in mm, bottom up.
+fn thin_rings_at(run: &RunData, gamma: f64) -> Option<(f64, Vec<(f64, f64)>)> {
     let r = &run.rings;
     let h_mm = run.summary["height_m"].as_f64()? * 1e3;
     let g = r.col("gamma_pct");
@@ -207,18 +238,12 @@ fn ring_profile_error(run: &RunData, gamma: f64) -> Option<f64> {
         return None;
     }
     let u_cap = near / 100.0 * h_mm;
-    let mut sum = 0.0;
-    let mut n = 0;
-    for i in (0..g.len()).filter(|i| g[*i] == near) {
-        let (z, ux) = (r.col("z_mm")[i], r.col("ux_mm")[i]);
-        let with_a_cap = ux == 0.0 || ((ux - u_cap) / u_cap).abs() < 1e-6;
-        if !with_a_cap {
-            let ideal = u_cap * (1.0 - z / h_mm);
-            sum += ((ux - ideal) / u_cap).powi(2);
-            n += 1;
-        }
-    }
-    (n > 0).then(|| (sum / n as f64).sqrt())
+    let rings = (0..g.len())
+        .filter(|i| g[*i] == near)
+        .map(|i| (r.col("z_mm")[i], r.col("ux_mm")[i]))
+        .filter(|(_, ux)| !(*ux == 0.0 || ((ux - u_cap) / u_cap).abs() < 1e-6))
+        .collect();
+    Some((u_cap, rings))
 }
 
 #[cfg(test)]

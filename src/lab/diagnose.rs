@@ -268,7 +268,14 @@ pub fn diagnose(study: &Study) -> Result<Diagnosis> {
     );
     // the best candidates on the ensemble of packings
     let seeds: Vec<u64> = members.iter().map(|m| m.0).collect();
-    let ensemble = judge(study, &mut ranking, &seeds, &packings, scatter, &mut failed);
+    let ensemble = judge(
+        study,
+        &mut ranking,
+        (&seeds, &by_effect),
+        &packings,
+        scatter,
+        &mut failed,
+    );
     // errors of the measurement no effect describes, fitted without a run
     let distortions = distortion::fitted(study, &packings, scatter);
     let (unexplained, mut verdict) = verdict(&ranking, &base, scatter, &ensemble, &distortions);

@@ -2,9 +2,10 @@
 //!
 //! The probes run on the model's packing only, and a small specimen's response differs
 //! between packings as much as an effect does: a candidate can come first there by the luck
-//! of one packing. So the best few candidates run once more at their estimate on the packings
-//! that measured the scatter (the same packings for every candidate, so that two candidates
-//! differ by the effect only), and are ranked by how likely the measurements are as one more
+//! of one packing. So the best few candidates run once more on the packings that measured
+//! the scatter (the same packings for every candidate, so that two candidates differ by the
+//! effect only), each packing at the value of the candidate the other packings choose
+//! (`ensemble_runs`), and are ranked by how likely the measurements are as one more
 //! packing of each: the log predictive density of the data under the candidate's ensemble
 //! (`spread::log_density`), which charges both for a mean far from the data and for a spread
 //! wide enough to cover anything. The density rewards a spread that covers data no candidate
@@ -20,13 +21,17 @@
 //! Where the ensemble has fewer than three packings (runs failed) the mean error ranks, with
 //! the paired t-test of the errors, packing by packing (the same jackknife of a mean).
 use super::compare::Comparison;
+use super::ensemble_runs::{candidate_run, on_packings, rows};
 use super::probe::{Scored, Study, StudyRun};
-use super::ranking::{FailedRun, Ranked};
+use super::ranking::{FailedRun, ProbeRun, Ranked};
 use super::spread;
 use std::collections::{BTreeMap, BTreeSet};
 
-/// How many of the best candidates the ensemble judges.
-pub const JUDGED: usize = 3;
+/// How many of the best candidates the ensemble judges. The model's packing alone ranks them
+/// for it, and on the lab box a drive friction hidden in a random draw came fourth there and
+/// first once judged (docs/tutorial.md); each one more costs its runs on the first packings
+/// and on every packing the ensemble grows by.
+pub const JUDGED: usize = 4;
 
 /// The most packings the ensemble grows to, the model's among them, while it cannot tell
 /// the best candidate from another.
@@ -68,6 +73,8 @@ type Errors = BTreeMap<usize, Vec<f64>>;
 struct Members {
     candidates: BTreeMap<usize, Vec<Comparison>>,
     base: Vec<Comparison>,
+    /// Which values each candidate ran at on the first packings (`ensemble_runs`), in words.
+    notes: BTreeMap<usize, String>,
 }
 
 impl Members {
@@ -216,17 +223,20 @@ fn by_standing(
     order
 }
 
-/// Run the best [`JUDGED`] candidates of `ranking` that explain anything at their estimate
-/// on every packing of the ensemble (`seeds`, beside the model's; `baseline` is the scenario
-/// as it is on the model's packing and then on each of them), grow the ensemble while the
-/// best cannot be told from another (every judged candidate on each packing added), and
-/// rank them first ([`by_standing`]), their share recomputed on the ensemble's means. A
-/// candidate whose run fails on a first packing keeps its place from the model's packing; a
-/// packing added later on which a run fails is left out; each failure is reported.
+/// Run the best [`JUDGED`] candidates of `ranking` that explain anything on every packing of
+/// the ensemble (`seeds`, beside the model's; `baseline` is the scenario as it is on the
+/// model's packing and then on each of them): each at its estimate and halfway to its
+/// nearest probes (`by_effect`) either side of it, each packing taking the value the others
+/// choose, the value chosen on all of them becoming the estimate ([`on_packings`]). Then grow the ensemble while the best cannot be
+/// told from another (every judged candidate on each packing added), and rank them first
+/// ([`by_standing`]), their share recomputed on the ensemble's means. A value with a failed
+/// run on a first packing is left out, and a candidate with no value left keeps its place
+/// from the model's packing; a packing added later on which a run fails is left out; each
+/// failure is reported.
 pub fn judge(
     study: &Study,
     ranking: &mut Vec<Ranked>,
-    seeds: &[u64],
+    (seeds, by_effect): (&[u64], &BTreeMap<String, Vec<ProbeRun>>),
     baseline: &[Scored],
     scatter: f64,
     failed: &mut Vec<FailedRun>,
@@ -244,9 +254,18 @@ pub fn judge(
     let mut m = Members {
         candidates: BTreeMap::new(),
         base: baseline.iter().map(|b| b.comparison.clone()).collect(),
+        notes: BTreeMap::new(),
     };
     if packings.len() >= 2 && !chosen.is_empty() {
-        m.candidates = on_packings(study, ranking, &chosen, &packings, failed);
+        let e0 = baseline[0].error;
+        let ran = on_packings(study, ranking, &chosen, &packings, (by_effect, e0), failed);
+        for (i, on) in ran {
+            // the value chosen on all the first packings is the estimate the packings added
+            // later run at, and the one the diagnosis reports
+            ranking[i].estimate = on.estimate;
+            m.candidates.insert(i, on.comparisons);
+            m.notes.insert(i, on.note);
+        }
     }
     // fresh packing seeds for the ensemble to grow by: past the first three of the study's
     // sequence (the model's and the scatter packings, whichever of them ran)
@@ -318,8 +337,12 @@ fn score(ranking: &mut [Ranked], m: &Members, errors: &Errors, judged: &Judged, 
             (Some(l), Some(l0)) => format!(", log density {l0:.2} -> {l:.2}"),
             _ => String::new(),
         };
+        let values = match m.notes.get(&i) {
+            Some(n) if !n.is_empty() => format!(" ({n})"),
+            _ => String::new(),
+        };
         r.why = format!(
-            "on {} packings, at its estimate: error {e0:.3} -> {mean_e:.3} (each {}){density}{}. {}",
+            "on {} packings, at its estimate{values}: error {e0:.3} -> {mean_e:.3} (each {}){density}{}. {}",
             e.len(),
             e.iter()
                 .map(|x| format!("{x:.3}"))
@@ -356,62 +379,6 @@ fn contenders(
         }
     }));
     group
-}
-
-/// Run `runs` in one batch and cut the results into rows of `width`: a row whose every run
-/// succeeded, in order, or `None` (each failure reported in `failed`).
-fn rows(
-    study: &Study,
-    runs: &[StudyRun],
-    width: usize,
-    failed: &mut Vec<FailedRun>,
-) -> Vec<Option<Vec<Comparison>>> {
-    let mut results = study.run_batch(runs).into_iter().zip(runs);
-    let mut out = Vec::new();
-    for _ in 0..runs.len() / width.max(1) {
-        let mut row = Vec::new();
-        for _ in 0..width {
-            let (r, run) = results.next().expect("one result a run");
-            match r {
-                Ok(s) => row.push(s.comparison),
-                Err(err) => failed.push(FailedRun {
-                    run: run.tag(),
-                    error: format!("{err:#}"),
-                    replaced_by: None,
-                }),
-            }
-        }
-        out.push((row.len() == width).then_some(row));
-    }
-    out
-}
-
-/// The run of judged candidate `r` at its estimate on packing `seed`.
-fn candidate_run(study: &Study, r: &Ranked, seed: u64) -> StudyRun {
-    let tag = format!("{}-ensemble", r.effect);
-    study.run_on(Some(&r.effect), &r.estimate, &tag, seed)
-}
-
-/// The candidates `chosen` at their estimate on the ensemble's first packings, packing by
-/// packing; a candidate with a failed run is left out (and the failure reported).
-fn on_packings(
-    study: &Study,
-    ranking: &[Ranked],
-    chosen: &[usize],
-    packings: &[u64],
-    failed: &mut Vec<FailedRun>,
-) -> BTreeMap<usize, Vec<Comparison>> {
-    let runs: Vec<StudyRun> = chosen
-        .iter()
-        .flat_map(|&i| packings.iter().map(move |&s| (i, s)))
-        .map(|(i, s)| candidate_run(study, &ranking[i], s))
-        .collect();
-    let rows = rows(study, &runs, packings.len(), failed);
-    chosen
-        .iter()
-        .zip(rows)
-        .filter_map(|(&i, row)| row.map(|c| (i, c)))
-        .collect()
 }
 
 /// One round of growth: the scenario as it is and every judged candidate on up to [`ADDED`]

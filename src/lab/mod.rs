@@ -9,7 +9,8 @@
 //!   packing or another (`specimens` keeps each packing's consolidated specimen, `runs`
 //!   the record of the runs made and the ones an earlier study left);
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
-//!   packings ([`ensemble`]; [`spread`]: the data against the ensemble's spread);
+//!   packings ([`ensemble`]; `ensemble_runs`: each candidate there at the value the other
+//!   packings choose; [`spread`]: the data against the ensemble's spread);
 //! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first
 //!   (`on_top`: its study, on the first one's specimens where the effects act in shear);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
@@ -25,6 +26,7 @@ pub mod compare;
 pub mod diagnose;
 pub mod distortion;
 pub mod ensemble;
+mod ensemble_runs;
 pub mod executor;
 mod interval;
 pub mod joint;

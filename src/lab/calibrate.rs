@@ -308,30 +308,14 @@ pub fn calibrate_with(
     // a side of the interval no point bounds is tried further out, and an edge a coarse
     // step set is halved toward the last point inside, a few rounds at most
     let u_of = |it: &Iteration| to(it.params[p.name]);
-    for _ in 0..options.interval_rounds {
-        let ok = succeeded(&history);
-        let Some(chosen) = choose(&ok, &u_of, (lo, hi)) else {
-            break;
-        };
-        let Some(pts) = excesses(&history, &ok, chosen, &u_of) else {
-            break;
-        };
-        let profile = Profile {
-            pts: &pts,
-            centre: u_of(chosen),
-        };
-        // a point tried before (one whose runs failed, which the profile does not hold)
-        // is not tried again
-        let next = untried(
-            next_points(&profile, (floor, ceiling), hi - lo),
-            &tried,
-            hi - lo,
-        );
-        if next.is_empty() {
-            break;
-        }
-        evaluate(&ens, &next, from, (&mut tried, &mut history), &mut report);
-    }
+    bound_interval(
+        &ens,
+        options.interval_rounds,
+        (&u_of, &from),
+        ((lo, hi), (floor, ceiling)),
+        (&mut tried, &mut history),
+        &mut report,
+    );
     // an estimate at an edge the range goes beyond: the interval stays open on that side
     let open = grown(&tried, (lo, hi), (floor, ceiling));
     let spread = Spread {
@@ -342,6 +326,45 @@ pub fn calibrate_with(
         open: (open.0 < lo, open.1 > hi),
     };
     finish(effect, &ens, history, left_out, Some(spread))
+}
+
+/// The search's scale: a point's parameter read on it, and a value on it taken back to the
+/// parameter.
+type Scale<'a> = (&'a dyn Fn(&Iteration) -> f64, &'a dyn Fn(f64) -> f64);
+
+/// Up to `rounds` rounds after the search (`bracket` its last, `limits` the parameter's
+/// range, both on the search's scale, which `u_of` reads a point on and `from` leaves): a
+/// side of the interval no point bounds is tried further out, and an edge a coarse step set
+/// is halved toward the last point inside.
+fn bound_interval(
+    ens: &Ensemble,
+    rounds: usize,
+    (u_of, from): Scale,
+    (bracket, limits): ((f64, f64), (f64, f64)),
+    (tried, history): (&mut Vec<(f64, f64)>, &mut Vec<Iteration>),
+    report: &mut impl FnMut(&Iteration),
+) {
+    let width = bracket.1 - bracket.0;
+    for _ in 0..rounds {
+        let ok = succeeded(history);
+        let Some(chosen) = choose(&ok, u_of, bracket) else {
+            break;
+        };
+        let Some(pts) = excesses(history, &ok, chosen, u_of) else {
+            break;
+        };
+        let profile = Profile {
+            pts: &pts,
+            centre: u_of(chosen),
+        };
+        // a point tried before (one whose runs failed, which the profile does not hold)
+        // is not tried again
+        let next = untried(next_points(&profile, limits, width), tried, width);
+        if next.is_empty() {
+            break;
+        }
+        evaluate(ens, &next, from, (tried, history), report);
+    }
 }
 
 /// Run the points `us` (on the search's scale; `from` takes them to the parameter's) on the

@@ -37,7 +37,7 @@ if [ ${#need[@]} -gt 0 ]; then
 fi
 
 (cd "$ROOT" && cargo build --release --quiet) || exit 1
-BIN="$ROOT/target/release/sheardem"
+BIN="${CARGO_TARGET_DIR:-$ROOT/target}/release/sheardem"
 # the peers read ringpack.data, converted from the same packing
 WORK="$OUT/work"
 mkdir -p "$WORK"

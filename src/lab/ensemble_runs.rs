@@ -148,10 +148,10 @@ pub(super) fn chosen(e: &[Vec<f64>]) -> (Vec<usize>, usize) {
     (each, best(None))
 }
 
-/// The candidates `chosen` on the ensemble's first packings (`by_effect` their probes, `e0`
-/// the baseline's error on the model's packing): each at its values ([`values`]) on every
-/// packing, one batch for all; a value with a failed run is left out, and a candidate with
-/// none left (each failure reported).
+/// The candidates `judged` (by their index in `ranking`) on the ensemble's first packings
+/// (`by_effect` their probes, `e0` the baseline's error on the model's packing): each at its
+/// values ([`values`]) on every packing, one batch for all; a value with a failed run is left
+/// out, and so is a candidate with no value left (each failure reported).
 pub(super) fn on_packings(
     study: &Study,
     ranking: &[Ranked],

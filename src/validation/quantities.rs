@@ -198,8 +198,7 @@ fn friction_angle(s: &Table, which: &str) -> Option<f64> {
 /// The ring profile's RMS departure from ideal simple shear at the output row nearest
 /// `gamma` (%), over the cap's displacement.
 fn ring_profile_error(run: &RunData, gamma: f64) -> Option<f64> {
-    let h_mm = run.summary["height_m"].as_f64()? * 1e3;
-    let (u_cap, rings) = thin_rings_at(run, gamma)?;
+    let ThinRings { h_mm, u_cap, rings } = thin_rings_at(run, gamma)?;
     let sum: f64 = rings
         .iter()
         .map(|(z, ux)| ((ux - u_cap * (1.0 - z / h_mm)) / u_cap).powi(2))
@@ -211,22 +210,32 @@ fn ring_profile_error(run: &RunData, gamma: f64) -> Option<f64> {
 /// displacement between them: the RMS over the rings, 0 for a profile frozen in place, 1
 /// for rings that follow the cap.
 fn ring_movement(run: &RunData, from: f64, to: f64) -> Option<f64> {
-    let (u0, a) = thin_rings_at(run, from)?;
-    let (u1, b) = thin_rings_at(run, to)?;
-    if a.len() != b.len() || a.is_empty() {
+    let (a, b) = (thin_rings_at(run, from)?, thin_rings_at(run, to)?);
+    if a.rings.len() != b.rings.len() || a.rings.is_empty() {
         return None;
     }
+    let du = b.u_cap - a.u_cap;
     let sum: f64 = a
+        .rings
         .iter()
-        .zip(&b)
-        .map(|(p, q)| ((q.1 - p.1) / (u1 - u0)).powi(2))
+        .zip(&b.rings)
+        .map(|(p, q)| ((q.1 - p.1) / du).powi(2))
         .sum();
-    Some((sum / a.len() as f64).sqrt())
+    Some((sum / a.rings.len() as f64).sqrt())
 }
 
-/// The cap's displacement (mm) at the ring output row nearest strain `gamma` (%), within a
-/// tenth of it, and the rings that do not move with a cap there: (z, ux) in mm, bottom up.
-fn thin_rings_at(run: &RunData, gamma: f64) -> Option<(f64, Vec<(f64, f64)>)> {
+/// The rings at one output row of `rings.csv`.
+struct ThinRings {
+    /// The specimen's height (mm).
+    h_mm: f64,
+    /// The cap's displacement there (mm).
+    u_cap: f64,
+    /// The rings that do not move with a cap: (z, ux) in mm, bottom up.
+    rings: Vec<(f64, f64)>,
+}
+
+/// The rings at the ring output row nearest strain `gamma` (%), within a tenth of it.
+fn thin_rings_at(run: &RunData, gamma: f64) -> Option<ThinRings> {
     let r = &run.rings;
     let h_mm = run.summary["height_m"].as_f64()? * 1e3;
     let g = r.col("gamma_pct");
@@ -243,7 +252,7 @@ fn thin_rings_at(run: &RunData, gamma: f64) -> Option<(f64, Vec<(f64, f64)>)> {
         .map(|i| (r.col("z_mm")[i], r.col("ux_mm")[i]))
         .filter(|(_, ux)| !(*ux == 0.0 || ((ux - u_cap) / u_cap).abs() < 1e-6))
         .collect();
-    Some((u_cap, rings))
+    Some(ThinRings { h_mm, u_cap, rings })
 }
 
 #[cfg(test)]
@@ -348,5 +357,41 @@ mod tests {
         let expected = (z.iter().map(|z| (0.5 * (1.0 - z / h)).powi(2)).sum::<f64>() / 5.0).sqrt();
         assert!((e - expected).abs() < 1e-12, "{e} vs {expected}");
         assert_eq!(compute("ring_profile_error_3.75pct", &r), None);
+    }
+
+    /// Rings frozen after 0.5 % move 0 of the cap's further displacement; rings moving as one
+    /// stack by half of it, 0.5; rings in ideal simple shear, the RMS of 1 - z/h.
+    #[test]
+    fn ring_movement_is_the_rings_share_of_the_caps_further_displacement() {
+        let h = 100.0; // mm: the cap is at 0.5 and 3.75 mm at 0.5 and 3.75 %
+        let z = [10.0, 30.0, 50.0, 70.0, 90.0];
+        let ideal = |u: f64| z.iter().map(|z| u * (1.0 - z / h)).collect::<Vec<_>>();
+        let movement = |later: Vec<f64>| {
+            let mut ux = ideal(0.5);
+            ux.extend(later);
+            let rings = table(&[
+                ("gamma_pct", [vec![0.5; 5], vec![3.75; 5]].concat()),
+                ("z_mm", [z, z].concat()),
+                ("ux_mm", ux),
+            ]);
+            compute(
+                "ring_movement_after_0.5pct",
+                &run(Table::default(), rings, Table::default()),
+            )
+            .unwrap()
+        };
+        assert!(movement(ideal(0.5)).abs() < 1e-12);
+        let stack: Vec<f64> = ideal(0.5).iter().map(|u| u + 0.5 * 3.25).collect();
+        assert!((movement(stack) - 0.5).abs() < 1e-12);
+        let rms = (z.iter().map(|z| (1.0 - z / h).powi(2)).sum::<f64>() / 5.0).sqrt();
+        assert!((movement(ideal(3.75)) - rms).abs() < 1e-12);
+        // a run without the later row gives nothing
+        let rings = table(&[
+            ("gamma_pct", vec![0.5; 5]),
+            ("z_mm", z.to_vec()),
+            ("ux_mm", ideal(0.5)),
+        ]);
+        let r = run(Table::default(), rings, Table::default());
+        assert_eq!(compute("ring_movement_after_0.5pct", &r), None);
     }
 }

@@ -352,7 +352,7 @@ fn estimates<'a>(
         .filter(|(name, (k, x))| {
             by_effect[**name]
                 .iter()
-                .all(|r| (r.0[*k] - x).abs() > 1e-9 * x.abs().max(1e-300))
+                .all(|r| super::ranking::apart(r.0[*k], *x))
         })
         .map(|(name, _)| *name)
         .collect();

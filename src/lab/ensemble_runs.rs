@@ -14,7 +14,7 @@
 //! packings added later, is the value with the lowest mean error on all the first packings.
 use super::compare::Comparison;
 use super::probe::{Study, StudyRun};
-use super::ranking::{FailedRun, ProbeRun, Ranked};
+use super::ranking::{apart, FailedRun, ProbeRun, Ranked};
 use std::collections::BTreeMap;
 
 /// A parameter's values, the first of them the estimate.
@@ -106,10 +106,9 @@ pub(super) fn values(estimate: &BTreeMap<String, f64>, runs: &[ProbeRun], e0: f6
 /// Halfway from `x` to the nearest of the probes `probed` (value, error) below and above it,
 /// those whose error is the baseline's `e0` left out.
 fn halfway(x: f64, probed: &[(f64, f64)], e0: f64) -> Vec<f64> {
-    let apart = |v: f64| (v - x).abs() > 1e-9 * x.abs().max(1e-300);
     let near: Vec<f64> = probed
         .iter()
-        .filter(|p| p.1 != e0 && apart(p.0))
+        .filter(|p| p.1 != e0 && apart(p.0, x))
         .map(|p| p.0)
         .collect();
     let below = near.iter().copied().filter(|&v| v < x).reduce(f64::max);

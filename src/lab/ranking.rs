@@ -7,6 +7,12 @@ use std::collections::BTreeMap;
 /// Parameters of one probe and its score.
 pub(crate) type ProbeRun = (BTreeMap<String, f64>, Scored);
 
+/// Whether parameter value `v` is another value than `x` (apart by more than 1e-9 of `x`),
+/// not `x` again after a round trip through a log scale or a parabola.
+pub(crate) fn apart(v: f64, x: f64) -> bool {
+    (v - x).abs() > 1e-9 * x.abs().max(1e-300)
+}
+
 /// One ranked effect.
 #[derive(Debug, Clone, Serialize)]
 pub struct Ranked {

@@ -5,8 +5,10 @@
 //! a generator seeded by the clock unless `SHEARDEM_DRAW_SEED` fixes it (the seed is printed,
 //! so any draw can be made again); `SHEARDEM_DRAWS` sets how many (CI makes two; the table
 //! in docs/tutorial.md comes from a full draw by hand), `SHEARDEM_DRAW_TABLE=FILE`
-//! writes the table there, and `SHEARDEM_DRAW_KINDS=nothing,strain_scale,...` keeps the
-//! draws to those kinds (an effect's name, `nothing`, `strain_scale`, `load_cell_offset`).
+//! writes the table there, `SHEARDEM_DRAW_KINDS=nothing,strain_scale,...` keeps the
+//! draws to those kinds (an effect's name, `nothing`, `strain_scale`, `load_cell_offset`),
+//! and `SHEARDEM_DRAW_HOST=rings` draws on the stacked-ring lab host in place of the lab box,
+//! its rings logged beside the curves.
 use crate::common::*;
 use rand::{Rng, SeedableRng};
 use sheardem::lab::{calibrate, diagnose, probe::Study, stepwise};
@@ -46,13 +48,71 @@ const DRAWN: [Hidden; 8] = [
     Hidden::LoadCellOffset(15.0, 30.0),
 ];
 
-/// The kinds a draw takes: [`DRAWN`], or those of it `SHEARDEM_DRAW_KINDS` names.
-fn drawn_kinds() -> Vec<Hidden> {
+/// The stacked-ring lab host's kinds, in the same order of reasoning: the end rings held by
+/// the caps and the glued caps, which move its rings most, stand at the ends. Its ring
+/// friction is not drawn: its signature lies inside the host's packing scatter (README, "The
+/// lab loop"), so no target speaks of it. The drive friction's range is the lab box's scaled
+/// to this host's shear force (1.1-1.7 kN at the peak): 10-25 % of it.
+const RINGS_DRAWN: [Hidden; 9] = [
+    Hidden::Effect("end_rings_fixed", "count", 1.0, 1.0),
+    Hidden::Effect("cap_friction", "mu", 0.15, 0.35),
+    Hidden::Effect("rolling_resistance", "mu_r", 0.04, 0.08),
+    Hidden::Effect("device_friction", "force_n", 150.0, 300.0),
+    Hidden::Effect("vertical_compliance", "stiffness_n_m", 1.5e7, 4e7),
+    Hidden::Nothing,
+    Hidden::StrainScale(1.15, 1.3),
+    Hidden::LoadCellOffset(15.0, 30.0),
+    Hidden::Effect("cap_glue", "", 1.0, 1.0),
+];
+
+/// Where the draws are measured.
+struct Host {
+    /// Its name in the table.
+    name: &'static str,
+    /// Its scenario, from the repository's root.
+    scenario: &'static str,
+    /// What it hides.
+    kinds: &'static [Hidden],
+    /// Whether its data log the rings' displacements.
+    rings: bool,
+    /// Whether the host fails its own quasi-static checks on every packing (the lab box
+    /// does, and its diagnosis must say so); `None` where it depends on the packing.
+    fails_checks: Option<bool>,
+    /// Its study, shared within the test process.
+    study: fn() -> &'static Study,
+}
+
+/// The lab box, or the host `SHEARDEM_DRAW_HOST` names (`box`, `rings`).
+fn host() -> Host {
+    let name = std::env::var("SHEARDEM_DRAW_HOST").unwrap_or_else(|_| "box".into());
+    match name.as_str() {
+        "box" => Host {
+            name: "the lab box",
+            scenario: "scenarios/quick/shear_box/lab-box.toml",
+            kinds: &DRAWN,
+            rings: false,
+            fails_checks: Some(true),
+            study: lab_box_study,
+        },
+        "rings" => Host {
+            name: "the stacked-ring lab host",
+            scenario: "scenarios/quick/stacked_ring/lab-rings.toml",
+            kinds: &RINGS_DRAWN,
+            rings: true,
+            fails_checks: None,
+            study: lab_rings_study,
+        },
+        other => panic!("SHEARDEM_DRAW_HOST={other}: the hosts are box and rings"),
+    }
+}
+
+/// The kinds a draw takes: the host's, or those of them `SHEARDEM_DRAW_KINDS` names.
+fn drawn_kinds(all: &[Hidden]) -> Vec<Hidden> {
     let Ok(names) = std::env::var("SHEARDEM_DRAW_KINDS") else {
-        return DRAWN.to_vec();
+        return all.to_vec();
     };
     let names: Vec<&str> = names.split(',').map(str::trim).collect();
-    let kinds: Vec<Hidden> = DRAWN
+    let kinds: Vec<Hidden> = all
         .iter()
         .copied()
         .filter(|h| names.contains(&kind_name(*h)))
@@ -60,7 +120,7 @@ fn drawn_kinds() -> Vec<Hidden> {
     assert!(
         !kinds.is_empty(),
         "SHEARDEM_DRAW_KINDS={names:?} names none of {:?}",
-        DRAWN.map(kind_name)
+        all.iter().map(|h| kind_name(*h)).collect::<Vec<_>>()
     );
     kinds
 }
@@ -109,14 +169,15 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     );
     let mut rng = rand_pcg::Pcg64::seed_from_u64(draw_seed);
     let t = tmp();
-    let path = root().join("scenarios/quick/shear_box/lab-box.toml");
+    let host = host();
+    let path = root().join(host.scenario);
     let dir = path.parent().unwrap().to_path_buf();
     let load = |set: &[String]| load_shear(&path, set);
-    // the lab box's probes and packings, shared with the hidden-effect suite
-    let study = lab_box_study();
+    // the host's probes and packings (the lab box's are shared with the hidden-effect suite)
+    let study = (host.study)();
     let mut outcomes = Vec::new();
     // every kind in turn, from a random start, so that a few draws see several kinds
-    let kinds = drawn_kinds();
+    let kinds = drawn_kinds(host.kinds);
     let start = rng.gen_range(0..kinds.len());
     for i in 0..draws {
         let h = kinds[(start + i) % kinds.len()];
@@ -124,6 +185,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
         let noise = rng.gen_range(0.01..=0.02);
         let o = one_draw(
             study,
+            &host,
             &load,
             &dir,
             &t.path().join(format!("draw-{i}")),
@@ -155,7 +217,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
         ),
     ];
     let mut table = vec![
-        format!("draw seed {draw_seed}, {draws} draws on the lab box"),
+        format!("draw seed {draw_seed}, {draws} draws on {}", host.name),
         "hidden | lab packing | noise | first | evidence | estimate | fitted [interval] | ensemble error before -> after | true model".into(),
     ];
     table.extend(outcomes.iter().map(|o| o.row.clone()));
@@ -187,6 +249,7 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
 #[allow(clippy::too_many_arguments)]
 fn one_draw(
     study: &Study,
+    host: &Host,
     load: &dyn Fn(&[String]) -> sheardem::scenario::shear::ShearScenario,
     dir: &std::path::Path,
     work: &std::path::Path,
@@ -222,7 +285,7 @@ fn one_draw(
         noise,
         points: 200,
         k: false,
-        rings: false,
+        rings: host.rings,
     };
     sheardem::lab::synth::synthesize(
         load(&set),
@@ -243,15 +306,23 @@ fn one_draw(
     let d = diagnose::diagnose(&s).unwrap();
     check_ensemble(&d);
     // the lab box fails its own quasi-static checks, and a diagnosis on it says so
-    assert!(
-        !d.host_fails.is_empty() && d.verdict.contains("quasi-static checks"),
-        "{}",
-        d.verdict
-    );
+    if let Some(fails) = host.fails_checks {
+        assert_eq!(
+            !d.host_fails.is_empty() && d.verdict.contains("quasi-static checks"),
+            fails,
+            "{}",
+            d.verdict
+        );
+    }
+    let checks = if d.host_fails.is_empty() {
+        String::new()
+    } else {
+        format!(" (host fails {})", d.host_fails.join(", "))
+    };
     let top = &d.ranking[0];
     let claim = stepwise::claimed(&d).map_or("nothing", |r| r.effect.as_str());
     let head = format!(
-        "{label} | {lab_seed} | {:.1} % | {} {:.2} | {}; claims {claim}",
+        "{label} | {lab_seed}{checks} | {:.1} % | {} {:.2} | {}; claims {claim}",
         100.0 * noise,
         top.effect,
         top.explained,
@@ -326,12 +397,18 @@ fn evidence(d: &diagnose::Diagnosis) -> String {
     if r.ensemble_errors.is_empty() {
         return format!("{} packings, not judged; {distortions}", e.packings.len());
     }
+    let own: Vec<String> = e
+        .packing_misfits
+        .iter()
+        .map(|x| format!("{x:.2}"))
+        .collect();
     format!(
-        "{} packings: error {:.3} -> {:.3}, spreads {} -> {}, log density {} -> {}; {distortions}",
+        "{} packings: error {:.3} -> {:.3}, spreads {} (its packings {}) -> {}, log density {} -> {}; {distortions}",
         e.packings.len(),
         mean(&e.baseline_errors),
         mean(&r.ensemble_errors),
         num(e.baseline_spread_misfit),
+        own.join(" "),
         num(r.spread_misfit),
         num(e.baseline_log_density),
         num(r.log_density)

@@ -177,6 +177,19 @@ pub(crate) fn diagnose(args: DiagnoseArgs) -> Result<()> {
             );
             println!("      {}", r.why);
         }
+        let e = &d.ensemble;
+        if let Some(m) = e.baseline_spread_misfit {
+            let own: Vec<String> = e
+                .packing_misfits
+                .iter()
+                .map(|x| format!("{x:.2}"))
+                .collect();
+            println!(
+                "  the measurements lie {m:.2} spreads from the scenario as it is on {} packings; each of them from the others: {}",
+                e.packings.len(),
+                own.join(", ")
+            );
+        }
         for f in &d.failed_runs {
             let instead = f
                 .replaced_by

@@ -51,6 +51,12 @@ pub struct Judged {
     /// spread and the noise (`spread::misfit`).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub baseline_spread_misfit: Option<f64>,
+    /// The yardstick for it: each packing of the scenario as it is against the others, in the
+    /// same units (`spread::packing_misfits`), in the order of `packings`. Measurements no
+    /// further than these could be one more packing; on a small host one packing may lie
+    /// several spreads from the rest.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub packing_misfits: Vec<f64>,
     /// The log predictive density of the measurements under the scenario as it is on the
     /// ensemble (`spread::log_density`), against which each judged candidate's is its gain.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -296,6 +302,7 @@ pub fn judge(
     judged.baseline_errors = m.base.iter().map(|c| c.error).collect();
     let base: Vec<&Comparison> = m.base.iter().collect();
     judged.baseline_spread_misfit = spread::misfit(&base);
+    judged.packing_misfits = spread::packing_misfits(&base).unwrap_or_default();
     judged.baseline_log_density = spread::log_density(&base);
     score(ranking, &m, &errors, &judged, scatter);
     // the judged candidates first, by their standing; the rest as they were

@@ -56,23 +56,26 @@ struct Sample {
     lead: f64,
     /// The prediction variance: s^2 (1 + 1/K) plus the noise's and the floor's.
     var: f64,
+    /// The noise's share of it (sigma^2).
+    noise_var: f64,
     /// The channel's scale (its measured range), which makes the densities of the three
     /// channels comparable.
     scale: f64,
 }
 
-/// The first `n` samples of channel `c` against the ensemble of `members`.
-fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
+/// `response` (one value a sample: the measurements, or another member's response) against
+/// the ensemble of `members` at channel `c`, with the noise, scale and floor of the
+/// measured values `meas`.
+fn samples(members: &[&Comparison], response: &[f64], meas: &[f64], c: usize) -> Vec<Sample> {
     let k = members.len();
-    let first = &members[0].residuals;
-    let meas: Vec<f64> = first[..n].iter().map(|r| r.2[c]).collect();
-    let sigma = noise(&meas);
+    let sigma = noise(meas);
     let range =
         meas.iter().fold(f64::MIN, |a, b| a.max(*b)) - meas.iter().fold(f64::MAX, |a, b| a.min(*b));
     let scale = if range > 0.0 { range } else { 1.0 };
     // a floor for a channel that neither the packings nor the noise move
     let floor = 1e-3 * scale;
-    meas.iter()
+    response
+        .iter()
         .enumerate()
         .map(|(j, m)| {
             let sims: Vec<f64> = members.iter().map(|x| x.residuals[j].1[c]).collect();
@@ -81,6 +84,7 @@ fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
             Sample {
                 lead: m - mean,
                 var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
+                noise_var: sigma * sigma,
                 scale,
             }
         })
@@ -91,17 +95,19 @@ fn samples(members: &[&Comparison], n: usize, c: usize) -> Vec<Sample> {
 /// (`None` where they share none). A run that stopped a hair short of the last logged
 /// strain compares that strain's rings on none of its rings, so the others' samples there are
 /// left out, not the whole channel.
-fn ring_samples(members: &[&Comparison]) -> Option<Vec<Sample>> {
+fn ring_samples(members: &[&Comparison], response: Option<&Comparison>) -> Option<Vec<Sample>> {
     use super::rings::RingResidual;
     let key = |r: &RingResidual| (r.ring, r.gamma_pct.to_bits());
-    let sims: Vec<BTreeMap<(u32, u64), f64>> = members
-        .iter()
-        .map(|m| m.ring_residuals.iter().map(|r| (key(r), r.sim)).collect())
-        .collect();
+    let sims_of = |m: &Comparison| -> BTreeMap<(u32, u64), f64> {
+        m.ring_residuals.iter().map(|r| (key(r), r.sim)).collect()
+    };
+    let sims: Vec<BTreeMap<(u32, u64), f64>> = members.iter().map(|m| sims_of(m)).collect();
+    // the response in place of the measurements: another member's rings
+    let own = response.map(sims_of);
     let shared: Vec<RingResidual> = members[0]
         .ring_residuals
         .iter()
-        .filter(|r| sims.iter().all(|m| m.contains_key(&key(r))))
+        .filter(|r| sims.iter().chain(&own).all(|m| m.contains_key(&key(r))))
         .copied()
         .collect();
     if shared.is_empty() {
@@ -120,9 +126,11 @@ fn ring_samples(members: &[&Comparison]) -> Option<Vec<Sample>> {
                 let at: Vec<f64> = sims.iter().map(|m| m[&key(r)]).collect();
                 let mean = at.iter().sum::<f64>() / k as f64;
                 let s2 = at.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+                let value = own.as_ref().map_or(r.meas, |o| o[&key(r)]);
                 Sample {
-                    lead: r.meas - mean,
+                    lead: value - mean,
                     var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
+                    noise_var: sigma * sigma,
                     scale,
                 }
             })
@@ -150,21 +158,37 @@ fn ring_noise(compared: &[super::rings::RingResidual]) -> f64 {
 }
 
 /// `per_channel` of each channel's samples (tau, sigma'_v, r_u, then K and the rings where
-/// every member compared them) against the ensemble of `members`, averaged over the
-/// channels; `None` for fewer than two members or no common sample.
-fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64) -> Option<f64> {
+/// every member compared them) of `response` (the measurements where `None`, else another
+/// member's response) against the ensemble of `members`, averaged over the channels; `None`
+/// for fewer than two members or no common sample.
+fn over_channels(
+    members: &[&Comparison],
+    response: Option<&Comparison>,
+    per_channel: impl Fn(&[Sample]) -> f64,
+) -> Option<f64> {
     if members.len() < 2 {
         return None;
     }
-    let n = common(members);
+    let all: Vec<&Comparison> = members.iter().copied().chain(response).collect();
+    let n = common(&all);
     if n == 0 {
         return None;
     }
-    let channels = members.iter().map(|m| m.compared).min().unwrap_or(3);
+    let channels = all.iter().map(|m| m.compared).min().unwrap_or(3);
+    let column = |m: &Comparison, c: usize, measured: bool| -> Vec<f64> {
+        m.residuals[..n]
+            .iter()
+            .map(|r| if measured { r.2[c] } else { r.1[c] })
+            .collect()
+    };
     let mut each: Vec<f64> = (0..channels)
-        .map(|c| per_channel(&samples(members, n, c)))
+        .map(|c| {
+            let meas = column(members[0], c, true);
+            let own = response.map_or_else(|| meas.clone(), |m| column(m, c, false));
+            per_channel(&samples(members, &own, &meas, c))
+        })
         .collect();
-    if let Some(rings) = ring_samples(members) {
+    if let Some(rings) = ring_samples(members, response) {
         each.push(per_channel(&rings));
     }
     Some(each.iter().sum::<f64>() / each.len() as f64)
@@ -174,9 +198,45 @@ fn over_channels(members: &[&Comparison], per_channel: impl Fn(&[Sample]) -> f64
 /// the same measurements), in units of its spread and the noise (see the module
 /// documentation); `None` for fewer than two members or no common sample.
 pub fn misfit(members: &[&Comparison]) -> Option<f64> {
-    over_channels(members, |s| {
-        (s.iter().map(|x| x.lead * x.lead / x.var).sum::<f64>() / s.len() as f64).sqrt()
-    })
+    over_channels(members, None, |s| rms(s, false))
+}
+
+/// The RMS of a channel's samples in prediction spreads; `noiseless`: the response carries
+/// no measurement noise, so the noise's variance is added to each squared lead (its
+/// expectation for measured data), which keeps the value comparable with the measurements'.
+fn rms(s: &[Sample], noiseless: bool) -> f64 {
+    let added = |x: &Sample| if noiseless { x.noise_var } else { 0.0 };
+    (s.iter()
+        .map(|x| (x.lead * x.lead + added(x)) / x.var)
+        .sum::<f64>()
+        / s.len() as f64)
+        .sqrt()
+}
+
+/// Each member's own response against the ensemble of the others, in the units of
+/// [`misfit`] (the measurements' noise, scale and floor): how far one more packing of the
+/// same model lies from the rest when nothing is missing, the yardstick for how far the
+/// measurements lie. `None` for fewer than three members or no common sample.
+pub fn packing_misfits(members: &[&Comparison]) -> Option<Vec<f64>> {
+    if members.len() < 3 {
+        return None;
+    }
+    (0..members.len())
+        .map(|i| {
+            let rest = left_out(members, i);
+            over_channels(&rest, Some(members[i]), |s| rms(s, true))
+        })
+        .collect()
+}
+
+/// `members` but the `i`-th.
+fn left_out<'a>(members: &[&'a Comparison], i: usize) -> Vec<&'a Comparison> {
+    members
+        .iter()
+        .enumerate()
+        .filter(|(j, _)| *j != i)
+        .map(|(_, m)| *m)
+        .collect()
 }
 
 /// The log predictive density of the measurements under the ensemble of `members`, per
@@ -192,7 +252,7 @@ pub fn misfit(members: &[&Comparison]) -> Option<f64> {
 /// better; differences between candidates on the same data are what count.
 pub fn log_density(members: &[&Comparison]) -> Option<f64> {
     let df = members.len().saturating_sub(1).max(1);
-    over_channels(members, |s| {
+    over_channels(members, None, |s| {
         s.iter()
             .map(|x| {
                 super::student::ln_pdf(x.lead / x.var.sqrt(), df)
@@ -211,21 +271,13 @@ pub fn log_density_left_out(members: &[&Comparison]) -> Option<Vec<f64>> {
         return None;
     }
     (0..members.len())
-        .map(|i| {
-            let rest: Vec<&Comparison> = members
-                .iter()
-                .enumerate()
-                .filter(|(j, _)| *j != i)
-                .map(|(_, m)| *m)
-                .collect();
-            log_density(&rest)
-        })
+        .map(|i| log_density(&left_out(members, i)))
         .collect()
 }
 
 #[cfg(test)]
 mod tests {
-    use super::{log_density, log_density_left_out, misfit, noise};
+    use super::{log_density, log_density_left_out, misfit, noise, packing_misfits};
     use crate::lab::compare::{ChannelErrors, Comparison};
 
     fn comparison(rows: Vec<(f64, [f64; 3], [f64; 3])>) -> Comparison {
@@ -321,6 +373,12 @@ mod tests {
                 (z - lead / 4.0).abs() < 2e-3 * lead,
                 "lead {lead}: misfit {z}"
             );
+            // each packing against the others: its rings lie as its stresses do
+            let own = packing_misfits(&e.iter().collect::<Vec<_>>()).unwrap();
+            let want = [3f64.sqrt(), 0.0, 3f64.sqrt()];
+            for (got, want) in own.iter().zip(want) {
+                assert!((got - want).abs() < 3e-3, "lead {lead}: {own:?}");
+            }
             // one packing that stopped short of the last logged strain: the rings there are
             // left out, the channel stays (the same lead on the samples every packing has)
             e[1].ring_residuals.retain(|r| r.gamma_pct < 1.85);
@@ -366,6 +424,27 @@ mod tests {
         // one packing left out at a time: one replicate a packing, none for two packings
         assert_eq!(log_density_left_out(&n).unwrap().len(), 3);
         assert!(log_density_left_out(&n[..2]).is_none());
+    }
+
+    #[test]
+    fn each_packing_is_set_against_the_others_as_the_measurements_are() {
+        // packings at mu - d, mu, mu + d: the outer ones lie 1.5 d from the mean of the other
+        // two, whose spread s^2 = d^2 / 2 predicts one more at d^2 / 2 x 3 / 2, so sqrt(3)
+        // spreads; the middle one lies on the others' mean
+        let e = ensemble(0.0);
+        let m = packing_misfits(&e.iter().collect::<Vec<_>>()).unwrap();
+        let want = [3f64.sqrt(), 0.0, 3f64.sqrt()];
+        for (got, want) in m.iter().zip(want) {
+            assert!((got - want).abs() < 2e-3, "{m:?}");
+        }
+        // the measurements play no part but for their noise, scale and floor
+        let far = ensemble(5.0);
+        let m5 = packing_misfits(&far.iter().collect::<Vec<_>>()).unwrap();
+        for (a, b) in m.iter().zip(&m5) {
+            assert!((a - b).abs() < 1e-9, "{m:?} {m5:?}");
+        }
+        // two packings leave one to set against one: no spread
+        assert!(packing_misfits(&[&e[0], &e[1]]).is_none());
     }
 
     #[test]

@@ -197,6 +197,7 @@ mod tests {
                 baseline_errors: vec![error; 3],
                 packings: vec![1, 2, 3],
                 baseline_spread_misfit: None,
+                packing_misfits: Vec::new(),
                 baseline_log_density: ld[0],
                 grew_for: Vec::new(),
                 undecided: Vec::new(),

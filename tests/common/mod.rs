@@ -239,27 +239,42 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
 /// earlier test process is ever taken for one of this one's.
 pub fn lab_box_study() -> &'static sheardem::lab::probe::Study {
     static STUDY: std::sync::OnceLock<sheardem::lab::probe::Study> = std::sync::OnceLock::new();
+    STUDY.get_or_init(|| host_study("scenarios/quick/shear_box/lab-box.toml", "lab-box-study"))
+}
+
+/// The same for the stacked-ring lab host (`scenarios/quick/stacked_ring/lab-rings.toml`).
+pub fn lab_rings_study() -> &'static sheardem::lab::probe::Study {
+    static STUDY: std::sync::OnceLock<sheardem::lab::probe::Study> = std::sync::OnceLock::new();
     STUDY.get_or_init(|| {
-        let path = root().join("scenarios/quick/shear_box/lab-box.toml");
-        let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join("lab-box-study");
-        let _ = std::fs::remove_dir_all(&work);
-        // measurements nobody made: each data set comes in through `with_measured`
-        let none = sheardem::lab::measured::Measured {
-            rings: Vec::new(),
-            samples: sheardem::lab::measured::parse(
-                "gamma_pct,tau_kpa,sigma_v_kpa\n0,0,100\n1,10,100\n2,20,100\n",
-            )
-            .unwrap(),
-            meta: Default::default(),
-        };
-        sheardem::lab::probe::Study::new(
-            load_shear(&path, &[]),
-            path.parent().unwrap(),
-            none,
-            &work,
-            None,
-            &mut sheardem::protocol::progress::Progress::silent(),
+        host_study(
+            "scenarios/quick/stacked_ring/lab-rings.toml",
+            "lab-rings-study",
         )
-        .unwrap()
     })
+}
+
+/// A study of the lab host `scenario` (relative to the root) as it is, in a fresh folder
+/// `folder` of the test scratch directory.
+fn host_study(scenario: &str, folder: &str) -> sheardem::lab::probe::Study {
+    let path = root().join(scenario);
+    let work = Path::new(env!("CARGO_TARGET_TMPDIR")).join(folder);
+    let _ = std::fs::remove_dir_all(&work);
+    // measurements nobody made: each data set comes in through `with_measured`
+    let none = sheardem::lab::measured::Measured {
+        rings: Vec::new(),
+        samples: sheardem::lab::measured::parse(
+            "gamma_pct,tau_kpa,sigma_v_kpa\n0,0,100\n1,10,100\n2,20,100\n",
+        )
+        .unwrap(),
+        meta: Default::default(),
+    };
+    sheardem::lab::probe::Study::new(
+        load_shear(&path, &[]),
+        path.parent().unwrap(),
+        none,
+        &work,
+        None,
+        &mut sheardem::protocol::progress::Progress::silent(),
+    )
+    .unwrap()
 }

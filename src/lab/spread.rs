@@ -64,37 +64,52 @@ struct Sample {
 }
 
 /// `response` (one value a sample: the measurements, or another member's response) against
-/// the ensemble of `members` at channel `c`, with the noise, scale and floor of the
-/// measured values `meas`.
+/// the ensemble of `members` at channel `c`, with the noise and scale of the measured values
+/// `meas`.
 fn samples(members: &[&Comparison], response: &[f64], meas: &[f64], c: usize) -> Vec<Sample> {
-    let k = members.len();
-    let sigma = noise(meas);
-    let range =
-        meas.iter().fold(f64::MIN, |a, b| a.max(*b)) - meas.iter().fold(f64::MAX, |a, b| a.min(*b));
-    let scale = if range > 0.0 { range } else { 1.0 };
-    // a floor for a channel that neither the packings nor the noise move
-    let floor = 1e-3 * scale;
+    let (sigma, scale) = (noise(meas), scale(meas));
     response
         .iter()
         .enumerate()
         .map(|(j, m)| {
             let sims: Vec<f64> = members.iter().map(|x| x.residuals[j].1[c]).collect();
-            let mean = sims.iter().sum::<f64>() / k as f64;
-            let s2 = sims.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
-            Sample {
-                lead: m - mean,
-                var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
-                noise_var: sigma * sigma,
-                scale,
-            }
+            sample(*m, &sims, sigma, scale)
         })
         .collect()
 }
 
+/// A channel's scale: the range of its measured values (1 where they are flat).
+fn scale(meas: &[f64]) -> f64 {
+    let range =
+        meas.iter().fold(f64::MIN, |a, b| a.max(*b)) - meas.iter().fold(f64::MAX, |a, b| a.min(*b));
+    if range > 0.0 {
+        range
+    } else {
+        1.0
+    }
+}
+
+/// `value` at one sample against the members' values `sims` there, with the channel's noise
+/// `sigma` and `scale`.
+fn sample(value: f64, sims: &[f64], sigma: f64, scale: f64) -> Sample {
+    let k = sims.len();
+    let mean = sims.iter().sum::<f64>() / k as f64;
+    let s2 = sims.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
+    // a floor for a channel that neither the packings nor the noise move
+    let floor = 1e-3 * scale;
+    Sample {
+        lead: value - mean,
+        var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
+        noise_var: sigma * sigma,
+        scale,
+    }
+}
+
 /// The measured ring samples every member compared, against the ensemble of `members`
-/// (`None` where they share none). A run that stopped a hair short of the last logged
-/// strain compares that strain's rings on none of its rings, so the others' samples there are
-/// left out, not the whole channel.
+/// (`None` where they share none), or, where `response` is another member, its rings in
+/// place of the measurements. A run that stopped a hair short of the last logged strain
+/// compares that strain's rings on none of its rings, so the others' samples there are left
+/// out, not the whole channel.
 fn ring_samples(members: &[&Comparison], response: Option<&Comparison>) -> Option<Vec<Sample>> {
     use super::rings::RingResidual;
     let key = |r: &RingResidual| (r.ring, r.gamma_pct.to_bits());
@@ -102,7 +117,6 @@ fn ring_samples(members: &[&Comparison], response: Option<&Comparison>) -> Optio
         m.ring_residuals.iter().map(|r| (key(r), r.sim)).collect()
     };
     let sims: Vec<BTreeMap<(u32, u64), f64>> = members.iter().map(|m| sims_of(m)).collect();
-    // the response in place of the measurements: another member's rings
     let own = response.map(sims_of);
     let shared: Vec<RingResidual> = members[0]
         .ring_residuals
@@ -113,26 +127,15 @@ fn ring_samples(members: &[&Comparison], response: Option<&Comparison>) -> Optio
     if shared.is_empty() {
         return None;
     }
-    let k = members.len();
     let sigma = ring_noise(&shared);
-    let range = shared.iter().fold(f64::MIN, |a, r| a.max(r.meas))
-        - shared.iter().fold(f64::MAX, |a, r| a.min(r.meas));
-    let scale = if range > 0.0 { range } else { 1.0 };
-    let floor = 1e-3 * scale;
+    let scale = scale(&shared.iter().map(|r| r.meas).collect::<Vec<_>>());
     Some(
         shared
             .iter()
             .map(|r| {
                 let at: Vec<f64> = sims.iter().map(|m| m[&key(r)]).collect();
-                let mean = at.iter().sum::<f64>() / k as f64;
-                let s2 = at.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (k - 1) as f64;
                 let value = own.as_ref().map_or(r.meas, |o| o[&key(r)]);
-                Sample {
-                    lead: value - mean,
-                    var: s2 * (1.0 + 1.0 / k as f64) + sigma * sigma + floor * floor,
-                    noise_var: sigma * sigma,
-                    scale,
-                }
+                sample(value, &at, sigma, scale)
             })
             .collect(),
     )

@@ -1,7 +1,7 @@
 //! `sheardem calibrate --with A --with B`: effects fitted together.
+use super::calibrated::write_calibration;
 use super::lab::{
     calibration_packings, print_point, read_diagnosis, start_value, study, study_on_top,
-    write_calibration,
 };
 use crate::*;
 use anyhow::{bail, Result};

@@ -1,6 +1,6 @@
 //! The code's shape, as ARCHITECTURE.md states it: imports run downward between the library's
 //! folders, no two files import each other (directly or round a loop), `anyhow` only at the
-//! command line, and no file longer than the page a reader can hold.
+//! command line, and no file or function longer than the page a reader can hold.
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
@@ -284,5 +284,163 @@ fn the_checker_finds_a_loop_an_upward_import_and_skips_comments_and_tests() {
             ("device", "engine")
         ])),
         ["engine::force imports device::body"]
+    );
+}
+
+/// Functions longer than this are split (the architecture's "no function above ~120 lines").
+const MAX_FN_LINES: usize = 120;
+
+/// Every Rust file of the workspace a reader opens: the library and command line, the contact
+/// laws, the tests, the benchmarks and the examples.
+fn workspace_sources() -> Vec<PathBuf> {
+    fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
+        let Ok(entries) = std::fs::read_dir(dir) else {
+            return;
+        };
+        for e in entries {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut out = Vec::new();
+    for d in ["src", "contact/src", "tests", "benches", "examples"] {
+        walk(&root.join(d), &mut out);
+    }
+    out.sort();
+    out
+}
+
+/// `text` with its comments and the insides of its string and character literals blanked
+/// (newlines kept), so that a brace in them does not count.
+fn blank_literals(text: &str) -> String {
+    let c: Vec<char> = text.chars().collect();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < c.len() {
+        let next = c.get(i + 1).copied();
+        // a raw string: r"..." or r#"..."#
+        let hashes = c[i + 1..].iter().take_while(|&&h| h == '#').count();
+        let raw = c[i] == 'r'
+            && (i == 0 || !(c[i - 1].is_alphanumeric() || c[i - 1] == '_'))
+            && c.get(i + 1 + hashes) == Some(&'"');
+        let end = if raw {
+            let close: Vec<char> = std::iter::once('"')
+                .chain(std::iter::repeat_n('#', hashes))
+                .collect();
+            let from = i + 2 + hashes;
+            (from..c.len())
+                .find(|&k| c[k..].starts_with(&close))
+                .map_or(c.len(), |k| k + close.len())
+        } else if c[i] == '"' {
+            let mut k = i + 1;
+            while k < c.len() && c[k] != '"' {
+                k += if c[k] == '\\' { 2 } else { 1 };
+            }
+            k + 1
+        } else if c[i] == '/' && next == Some('/') {
+            (i..c.len()).find(|&k| c[k] == '\n').unwrap_or(c.len())
+        } else if c[i] == '\'' && c.get(i + 2) == Some(&'\'') {
+            i + 3
+        } else if c[i] == '\'' && next == Some('\\') {
+            (i + 3..c.len())
+                .find(|&k| c[k] == '\'')
+                .map_or(c.len(), |k| k + 1)
+        } else {
+            out.push(c[i]);
+            i += 1;
+            continue;
+        };
+        let end = end.min(c.len());
+        out.extend(
+            c[i..end]
+                .iter()
+                .map(|&x| if x == '\n' { '\n' } else { ' ' }),
+        );
+        i = end;
+    }
+    out
+}
+
+/// The functions of `text` with bodies longer than `max` lines, as `name (N lines)`.
+fn long_functions(text: &str, max: usize) -> Vec<String> {
+    let code = blank_literals(text);
+    let lines: Vec<&str> = code.lines().collect();
+    let mut long = Vec::new();
+    for (i, line) in lines.iter().enumerate() {
+        let t = line.trim_start();
+        let Some(k) = t.find("fn ") else { continue };
+        let qualifiers = [
+            "pub",
+            "pub(crate)",
+            "pub(super)",
+            "const",
+            "async",
+            "unsafe",
+        ];
+        if !t[..k].split_whitespace().all(|w| qualifiers.contains(&w)) {
+            continue;
+        }
+        let name: String = t[k + 3..]
+            .chars()
+            .take_while(|c| c.is_alphanumeric() || *c == '_')
+            .collect();
+        let (mut depth, mut opened) = (0i64, false);
+        for (j, l) in lines[i..].iter().enumerate() {
+            if !opened && l.trim_end().ends_with(';') && !l.contains('{') {
+                break; // a declaration without a body
+            }
+            for ch in l.chars() {
+                match ch {
+                    '{' => (depth, opened) = (depth + 1, true),
+                    '}' => depth -= 1,
+                    _ => {}
+                }
+            }
+            if opened && depth <= 0 {
+                if j + 1 > max {
+                    long.push(format!("{name} ({} lines)", j + 1));
+                }
+                break;
+            }
+        }
+    }
+    long
+}
+
+#[test]
+fn no_function_is_longer_than_a_reader_can_hold() {
+    let files = workspace_sources();
+    assert!(files.len() > 80, "only {} files", files.len());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut long = Vec::new();
+    for p in files {
+        for f in long_functions(&std::fs::read_to_string(&p).unwrap(), MAX_FN_LINES) {
+            long.push(format!("{}: {f}", p.strip_prefix(root).unwrap().display()));
+        }
+    }
+    assert!(
+        long.is_empty(),
+        "functions above {MAX_FN_LINES} lines: {long:?}"
+    );
+}
+
+#[test]
+fn the_function_checker_counts_bodies_and_skips_braces_in_literals() {
+    let body = |n: usize| "    let x = 1;\n".repeat(n);
+    let text = format!(
+        "/// a {{ in a comment\npub(crate) fn long() {{\n{}}}\nfn short() {{\n    let s = \"}}\";\n    let r = r#\"{{\"#;\n    let c = '{{';\n}}\nfn decl();\n",
+        body(4)
+    );
+    assert_eq!(long_functions(&text, 5), ["long (6 lines)"]);
+    assert!(long_functions(&text, 6).is_empty());
+    // the braces in the literals of `short` would make it run to the end if they counted
+    assert_eq!(
+        long_functions(&text, 3),
+        ["long (6 lines)", "short (5 lines)"]
     );
 }

@@ -32,6 +32,13 @@ fn malformed_shear_scenarios_are_refused_with_the_culprit_named() {
 /// The quick A-1 file `good` broken one way a case: the file's name, its text, and what the
 /// error must say.
 fn shear_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
+    let mut cases = specimen_and_device_cases(good);
+    cases.extend(protocol_cases(good));
+    cases
+}
+
+/// The specimen's, the device's and the simulation's cases of [`shear_cases`].
+fn specimen_and_device_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
     vec![
         (
             "no-consolidation.toml",
@@ -103,6 +110,12 @@ fn shear_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
             good.replace("count = 1000", "count = 90000"),
             "add rings",
         ),
+    ]
+}
+
+/// The protocol's and the effects' cases of [`shear_cases`].
+fn protocol_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
+    vec![
         (
             "mode.toml",
             good.replace("mode = \"monotonic\"", "mode = \"wobble\""),

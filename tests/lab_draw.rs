@@ -246,18 +246,18 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     assert!(2 * good >= all, "{good} of {all} checks held\n{table}");
 }
 
-#[allow(clippy::too_many_arguments)]
-fn one_draw(
-    study: &Study,
+/// The laboratory's measurements of one draw in `work/lab.csv`: `h` hidden in the host
+/// scenario (`load`) on packing `lab_seed`, logged at `noise` and distorted as `h` says; with
+/// the hidden value drawn by `rng` and the draw's label.
+fn synthesize_lab(
     host: &Host,
     load: &dyn Fn(&[String]) -> sheardem::scenario::shear::ShearScenario,
     dir: &std::path::Path,
     work: &std::path::Path,
     h: Hidden,
-    lab_seed: u64,
-    noise: f64,
+    (lab_seed, noise): (u64, f64),
     rng: &mut rand_pcg::Pcg64,
-) -> Outcome {
+) -> (sheardem::lab::measured::Measured, String, Option<Truth>) {
     let catalogue = sheardem::effects::builtin();
     let (set, label, truth): (Vec<String>, String, Option<Truth>) = match h {
         Hidden::Effect(name, param, lo, hi) => {
@@ -298,6 +298,22 @@ fn one_draw(
     .unwrap();
     distort(&csv, h, rng);
     let measured = sheardem::lab::measured::read(&csv).unwrap();
+    (measured, label, truth)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn one_draw(
+    study: &Study,
+    host: &Host,
+    load: &dyn Fn(&[String]) -> sheardem::scenario::shear::ShearScenario,
+    dir: &std::path::Path,
+    work: &std::path::Path,
+    h: Hidden,
+    lab_seed: u64,
+    noise: f64,
+    rng: &mut rand_pcg::Pcg64,
+) -> Outcome {
+    let (measured, label, truth) = synthesize_lab(host, load, dir, work, h, (lab_seed, noise), rng);
     // the draw's runs beside the shared study's, which outlive this test's folder
     let name = work.file_name().unwrap().to_string_lossy();
     let s = study

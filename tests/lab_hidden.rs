@@ -66,41 +66,11 @@ struct Hidden {
 fn hidden_effects_are_ranked_first_and_recovered() {
     use rand::{Rng, SeedableRng};
     use rayon::prelude::*;
-    use sheardem::lab::diagnose;
     let t = tmp();
     let path = root().join("scenarios/quick/shear_box/lab-box.toml");
     let dir = path.parent().unwrap().to_path_buf();
     let load = |set: &[String]| load_shear(&path, set);
-    let suite = [
-        Hidden {
-            effect: "rolling_resistance",
-            param: "mu_r",
-            range: (0.04, 0.08),
-        },
-        Hidden {
-            effect: "vertical_compliance",
-            param: "stiffness_n_m",
-            range: (1.5e7, 4e7),
-        },
-        Hidden {
-            effect: "cap_friction",
-            param: "mu",
-            range: (0.15, 0.3),
-        },
-        Hidden {
-            effect: "cap_glue",
-            param: "",
-            range: (1.0, 1.0),
-        },
-        // a drive friction of 20 N (the catalogue's probe) is lost in this box's packing
-        // scatter; from about 600 N (80 kPa on its 85 mm square, half its peak tau) it stands
-        // out, and diagnose has to reach beyond the probe to find it
-        Hidden {
-            effect: "device_friction",
-            param: "force_n",
-            range: (600.0, 1200.0),
-        },
-    ];
+    let suite = suite();
     let mut rng = rand_pcg::Pcg64::seed_from_u64(2026);
     let drawn: Vec<(&Hidden, f64)> = suite
         .iter()
@@ -161,13 +131,9 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let s = base
         .with_measured(data[drawn.len()].clone(), &base.work.join("hidden-nothing"))
         .unwrap();
-    let d = diagnose::diagnose(&s).unwrap();
-    check_ensemble(&d);
-    table.push(format!(
-        "nothing hidden: error {:.4}, scatter {:.4}, largest share {:.2} ({}); {}",
-        d.baseline_error, d.scatter, d.ranking[0].explained, d.ranking[0].effect, d.verdict
-    ));
-    if d.ranking.iter().any(|r| r.explained >= 0.2) {
+    let (row, ok) = judge_nothing(&s);
+    table.push(row);
+    if !ok {
         failed.push("nothing hidden");
     }
     // two effects at once: the first diagnosis names one, the diagnosis of the model with it
@@ -199,6 +165,52 @@ fn hidden_effects_are_ranked_first_and_recovered() {
     let table = table.join("\n");
     eprintln!("{table}");
     assert!(failed.is_empty(), "failed: {failed:?}\n{table}");
+}
+
+/// Measurements with nothing hidden: the row of the table, and whether no candidate took
+/// a fifth of the error or more.
+fn judge_nothing(s: &sheardem::lab::probe::Study) -> (String, bool) {
+    let d = sheardem::lab::diagnose::diagnose(s).unwrap();
+    check_ensemble(&d);
+    let row = format!(
+        "nothing hidden: error {:.4}, scatter {:.4}, largest share {:.2} ({}); {}",
+        d.baseline_error, d.scatter, d.ranking[0].explained, d.ranking[0].effect, d.verdict
+    );
+    (row, d.ranking.iter().all(|r| r.explained < 0.2))
+}
+
+/// The effects the suite hides and the ranges their values are drawn from.
+fn suite() -> [Hidden; 5] {
+    [
+        Hidden {
+            effect: "rolling_resistance",
+            param: "mu_r",
+            range: (0.04, 0.08),
+        },
+        Hidden {
+            effect: "vertical_compliance",
+            param: "stiffness_n_m",
+            range: (1.5e7, 4e7),
+        },
+        Hidden {
+            effect: "cap_friction",
+            param: "mu",
+            range: (0.15, 0.3),
+        },
+        Hidden {
+            effect: "cap_glue",
+            param: "",
+            range: (1.0, 1.0),
+        },
+        // a drive friction of 20 N (the catalogue's probe) is lost in this box's packing
+        // scatter; from about 600 N (80 kPa on its 85 mm square, half its peak tau) it stands
+        // out, and diagnose has to reach beyond the probe to find it
+        Hidden {
+            effect: "device_friction",
+            param: "force_n",
+            range: (600.0, 1200.0),
+        },
+    ]
 }
 
 /// One catalogued effect hidden at `truth` in the study's measurements: its row of the

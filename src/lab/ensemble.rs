@@ -17,11 +17,13 @@
 //! packings; the ensemble then grows, two packings a round (every judged candidate and the
 //! scenario as it is on each) up to [`MAX_PACKINGS`], so that its size follows the scatter:
 //! three packings where the best leads clearly, more where the packings' spread hides the
-//! difference. A pair still undecided at the largest ensemble is named in the diagnosis.
+//! difference. A pair still undecided at the largest ensemble is named in the diagnosis, and
+//! so is a pair whose order the measurements' own packing could have made (`mistakable`).
 //! Where the ensemble has fewer than three packings (runs failed) the mean error ranks, with
 //! the paired t-test of the errors, packing by packing (the same jackknife of a mean).
 use super::compare::Comparison;
 use super::ensemble_runs::{candidate_run, on_packings, rows};
+use super::mistakable::mistakable;
 use super::probe::{Scored, Study, StudyRun};
 use super::ranking::{FailedRun, ProbeRun, Ranked};
 use super::spread;
@@ -308,13 +310,15 @@ pub fn judge(
     // the judged candidates first, by their standing; the rest as they were
     let order = by_standing(&standing, &improve, &all);
     // pairs the ensemble cannot tell apart: each against the best, among those that improve
-    // on the scenario as it is where the best does
+    // on the scenario as it is where the best does; apart on the ensemble's packings, and
+    // apart for the measurements' own packing too (`mistakable`)
     if let Some(&best) = order.first() {
         for &other in order.iter().skip(1) {
             if improve.contains(&best) && !improve.contains(&other) {
                 break;
             }
-            if !apart(&standing[&best], &standing[&other]) {
+            let alike = mistakable(&m.candidates[&best], &m.candidates[&other]);
+            if alike || !apart(&standing[&best], &standing[&other]) {
                 judged
                     .undecided
                     .push([ranking[best].effect.clone(), ranking[other].effect.clone()]);

@@ -10,7 +10,8 @@
 //!   the record of the runs made and the ones an earlier study left);
 //! - [`diagnose`]: which effect the model lacks, ranked, the best judged on an ensemble of
 //!   packings ([`ensemble`]; `ensemble_runs`: each candidate there at the value the other
-//!   packings choose; [`spread`]: the data against the ensemble's spread);
+//!   packings choose; [`spread`]: the data against the ensemble's spread; `mistakable`: two
+//!   candidates the measurements' own packing cannot tell apart);
 //! - [`stepwise`]: more than one effect missing: the next diagnosed on top of the first
 //!   (`on_top`: its study, on the first one's specimens where the effects act in shear);
 //! - [`parabola`]: the parameter estimate from a probed effect's errors;
@@ -31,6 +32,7 @@ pub mod executor;
 mod interval;
 pub mod joint;
 pub mod measured;
+mod mistakable;
 mod on_top;
 pub mod parabola;
 pub mod plan;

@@ -233,7 +233,7 @@ pub fn packing_misfits(members: &[&Comparison]) -> Option<Vec<f64>> {
 }
 
 /// `members` but the `i`-th.
-fn left_out<'a>(members: &[&'a Comparison], i: usize) -> Vec<&'a Comparison> {
+pub(crate) fn left_out<'a>(members: &[&'a Comparison], i: usize) -> Vec<&'a Comparison> {
     members
         .iter()
         .enumerate()
@@ -254,11 +254,29 @@ fn left_out<'a>(members: &[&'a Comparison], i: usize) -> Vec<&'a Comparison> {
 /// samples where three packings happened to agree from deciding the whole score. Higher is
 /// better; differences between candidates on the same data are what count.
 pub fn log_density(members: &[&Comparison]) -> Option<f64> {
+    density(members, None)
+}
+
+/// The log density of [`log_density`] of another member's `response` (one packing of some
+/// candidate taken as the measurements) under the ensemble of `members`, in the
+/// measurements' units; as in [`packing_misfits`], the noise's variance is added to each
+/// squared lead, since a run carries none.
+pub fn log_density_of(members: &[&Comparison], response: &Comparison) -> Option<f64> {
+    density(members, Some(response))
+}
+
+fn density(members: &[&Comparison], response: Option<&Comparison>) -> Option<f64> {
     let df = members.len().saturating_sub(1).max(1);
-    over_channels(members, None, |s| {
+    let noiseless = response.is_some();
+    over_channels(members, response, |s| {
         s.iter()
             .map(|x| {
-                super::student::ln_pdf(x.lead / x.var.sqrt(), df)
+                let lead = if noiseless {
+                    (x.lead * x.lead + x.noise_var).sqrt()
+                } else {
+                    x.lead
+                };
+                super::student::ln_pdf(lead / x.var.sqrt(), df)
                     - 0.5 * (x.var / (x.scale * x.scale)).ln()
             })
             .sum::<f64>()
@@ -279,11 +297,11 @@ pub fn log_density_left_out(members: &[&Comparison]) -> Option<Vec<f64>> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::{log_density, log_density_left_out, misfit, noise, packing_misfits};
     use crate::lab::compare::{ChannelErrors, Comparison};
 
-    fn comparison(rows: Vec<(f64, [f64; 3], [f64; 3])>) -> Comparison {
+    pub(crate) fn comparison(rows: Vec<(f64, [f64; 3], [f64; 3])>) -> Comparison {
         let four = |v: [f64; 3]| [v[0], v[1], v[2], f64::NAN];
         Comparison {
             error: 0.0,

@@ -337,8 +337,21 @@ fn one_draw(
     };
     let top = &d.ranking[0];
     let claim = stepwise::claimed(&d).map_or("nothing", |r| r.effect.as_str());
+    // the pairs the ensemble names beside the first, which count as naming the truth
+    let beside: Vec<&str> = d
+        .ensemble
+        .undecided
+        .iter()
+        .filter(|p| p[0] == top.effect)
+        .map(|p| p[1].as_str())
+        .collect();
+    let beside = if beside.is_empty() {
+        String::new()
+    } else {
+        format!(" (cannot tell from {})", beside.join(", "))
+    };
     let head = format!(
-        "{label} | {lab_seed}{checks} | {:.1} % | {} {:.2} | {}; claims {claim}",
+        "{label} | {lab_seed}{checks} | {:.1} % | {} {:.2}{beside} | {}; claims {claim}",
         100.0 * noise,
         top.effect,
         top.explained,

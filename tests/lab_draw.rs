@@ -149,6 +149,8 @@ struct Outcome {
     fitted: Option<bool>,
     /// Nothing claimed where nothing in the catalogue is hidden.
     unclaimed: Option<bool>,
+    /// The ensemble named another candidate beside the first.
+    paired: bool,
 }
 
 fn env_u64(name: &str) -> Option<u64> {
@@ -224,6 +226,11 @@ fn a_random_draw_of_hidden_effects_on_unseen_packings() {
     for (what, (k, n)) in rows {
         table.push(format!("{what}: {k} of {n}"));
     }
+    let paired = outcomes.iter().filter(|o| o.paired).count();
+    table.push(format!(
+        "a pair named beside the first: {paired} of {}",
+        outcomes.len()
+    ));
     let table = table.join("\n");
     eprintln!("{table}");
     if let Ok(f) = std::env::var("SHEARDEM_DRAW_TABLE") {
@@ -345,6 +352,7 @@ fn one_draw(
         .filter(|p| p[0] == top.effect)
         .map(|p| p[1].as_str())
         .collect();
+    let paired = !beside.is_empty();
     let beside = if beside.is_empty() {
         String::new()
     } else {
@@ -365,6 +373,7 @@ fn one_draw(
             inside: None,
             fitted: None,
             unclaimed: Some(unclaimed),
+            paired,
         };
     };
     let named = top.effect == name
@@ -406,6 +415,7 @@ fn one_draw(
         inside: interval.map(|[lo, hi]| lo <= v && v <= hi),
         fitted: Some(c.error_after <= 1.5 * floor),
         unclaimed: None,
+        paired,
     }
 }
 

@@ -345,18 +345,18 @@ fn one_draw(
     let top = &d.ranking[0];
     let claim = stepwise::claimed(&d).map_or("nothing", |r| r.effect.as_str());
     // the pairs the ensemble names beside the first, which count as naming the truth
-    let beside: Vec<&str> = d
+    let partners: Vec<&str> = d
         .ensemble
         .undecided
         .iter()
         .filter(|p| p[0] == top.effect)
         .map(|p| p[1].as_str())
         .collect();
-    let paired = !beside.is_empty();
-    let beside = if beside.is_empty() {
-        String::new()
+    let paired = !partners.is_empty();
+    let beside = if paired {
+        format!(" (cannot tell from {})", partners.join(", "))
     } else {
-        format!(" (cannot tell from {})", beside.join(", "))
+        String::new()
     };
     let head = format!(
         "{label} | {lab_seed}{checks} | {:.1} % | {} {:.2}{beside} | {}; claims {claim}",
@@ -376,11 +376,7 @@ fn one_draw(
             paired,
         };
     };
-    let named = top.effect == name
-        || d.ensemble
-            .undecided
-            .iter()
-            .any(|p| p[0] == top.effect && p[1] == name);
+    let named = top.effect == name || partners.contains(&name);
     let estimate = d
         .ranking
         .iter()

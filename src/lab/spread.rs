@@ -63,6 +63,15 @@ struct Sample {
     scale: f64,
 }
 
+impl Sample {
+    /// The squared lead; for a `noiseless` response (a run, which carries no measurement
+    /// noise) the noise's variance is added, its expectation for measured data, which keeps
+    /// a run's score comparable with the measurements'.
+    fn squared_lead(&self, noiseless: bool) -> f64 {
+        self.lead * self.lead + if noiseless { self.noise_var } else { 0.0 }
+    }
+}
+
 /// `response` (one value a sample: the measurements, or another member's response) against
 /// the ensemble of `members` at channel `c`, with the noise and scale of the measured values
 /// `meas`.
@@ -204,13 +213,11 @@ pub fn misfit(members: &[&Comparison]) -> Option<f64> {
     over_channels(members, None, |s| rms(s, false))
 }
 
-/// The RMS of a channel's samples in prediction spreads; `noiseless`: the response carries
-/// no measurement noise, so the noise's variance is added to each squared lead (its
-/// expectation for measured data), which keeps the value comparable with the measurements'.
+/// The RMS of a channel's samples in prediction spreads; `noiseless` as in
+/// [`Sample::squared_lead`].
 fn rms(s: &[Sample], noiseless: bool) -> f64 {
-    let added = |x: &Sample| if noiseless { x.noise_var } else { 0.0 };
     (s.iter()
-        .map(|x| (x.lead * x.lead + added(x)) / x.var)
+        .map(|x| x.squared_lead(noiseless) / x.var)
         .sum::<f64>()
         / s.len() as f64)
         .sqrt()
@@ -259,8 +266,8 @@ pub fn log_density(members: &[&Comparison]) -> Option<f64> {
 
 /// The log density of [`log_density`] of another member's `response` (one packing of some
 /// candidate taken as the measurements) under the ensemble of `members`, in the
-/// measurements' units; as in [`packing_misfits`], the noise's variance is added to each
-/// squared lead, since a run carries none.
+/// measurements' units; as in [`packing_misfits`], its squared leads carry the noise's
+/// variance ([`Sample::squared_lead`]), since a run carries none.
 pub fn log_density_of(members: &[&Comparison], response: &Comparison) -> Option<f64> {
     density(members, Some(response))
 }
@@ -271,8 +278,9 @@ fn density(members: &[&Comparison], response: Option<&Comparison>) -> Option<f64
     over_channels(members, response, |s| {
         s.iter()
             .map(|x| {
+                // the t density is even: a run's lead enters by its size
                 let lead = if noiseless {
-                    (x.lead * x.lead + x.noise_var).sqrt()
+                    x.squared_lead(true).sqrt()
                 } else {
                     x.lead
                 };
@@ -349,6 +357,55 @@ pub(crate) mod tests {
                 comparison(rows)
             })
             .collect()
+    }
+
+    /// A run's response at the ensemble's mean is read as data one noise away from it: its
+    /// density is the t density at the noise over the prediction spread, channel by channel
+    /// (the noise from the measurements' alternating wiggle w: sigma^2 = 16 w^2 / 6).
+    #[test]
+    fn a_run_taken_as_the_measurements_carries_their_noise() {
+        use super::log_density_of;
+        let (d, w) = ([2.0, 5.0, 0.01], [0.3, 0.8, 0.002]);
+        let n = 40;
+        let mu = |j: usize, c: usize| {
+            [
+                10.0 + 0.1 * j as f64,
+                100.0 - 0.1 * j as f64,
+                0.001 * j as f64,
+            ][c]
+        };
+        let meas =
+            |j: usize| [0, 1, 2].map(|c| mu(j, c) + if j.is_multiple_of(2) { w[c] } else { -w[c] });
+        let member = |off: f64| {
+            comparison(
+                (0..n)
+                    .map(|j| {
+                        (
+                            0.1 * j as f64,
+                            [0, 1, 2].map(|c| mu(j, c) + off * d[c]),
+                            meas(j),
+                        )
+                    })
+                    .collect(),
+            )
+        };
+        let members = [member(-1.0), member(0.0), member(1.0)];
+        let refs: Vec<&Comparison> = members.iter().collect();
+        let got = log_density_of(&refs, &member(0.0)).unwrap();
+        let expected = (0..3)
+            .map(|c| {
+                let m: Vec<f64> = (0..n).map(|j| meas(j)[c]).collect();
+                let scale = m.iter().cloned().fold(f64::MIN, f64::max)
+                    - m.iter().cloned().fold(f64::MAX, f64::min);
+                let sigma2 = 16.0 * w[c] * w[c] / 6.0;
+                let var = d[c] * d[c] * (4.0 / 3.0) + sigma2 + (1e-3 * scale).powi(2);
+                crate::lab::student::ln_pdf(sigma2.sqrt() / var.sqrt(), 2)
+                    - 0.5 * (var / (scale * scale)).ln()
+            })
+            .sum::<f64>()
+            / 3.0;
+        // a noise forgotten or counted twice moves it by more than 1e-3
+        assert!((got - expected).abs() < 1e-9, "{got} against {expected}");
     }
 
     #[test]

@@ -169,6 +169,11 @@ fn protocol_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
             "shear.dt_s = -0.000001 must be a positive time",
         ),
         (
+            "shear-density-scaling.toml",
+            good.replace("dt_s = 1.75e-6", "dt_s = 1.75e-6\ndensity_scaling = 0.5"),
+            "shear.density_scaling = 0.5 must be >= 1",
+        ),
+        (
             // the shear stage's own timestep is checked like the scenario's
             "shear-dt-critical.toml",
             good.replace("dt_s = 1.75e-6", "dt_s = 5e-06"),

@@ -308,7 +308,9 @@ fn a_prepared_specimen_shears_to_the_same_bytes_as_a_whole_run() {
 /// void ratio and coordination), the longer step takes 1.75 x fewer steps after the fixed warm
 /// steps, and the time column stays physical time (both reach the target strain at the same
 /// time, to the height the warm steps leave). A shear timestep beyond the stable limit is refused on
-/// the prepared directory too, naming the key.
+/// the prepared directory too, naming the key; a mass scaling of the shear alone
+/// (`shear.density_scaling`) raises that limit by its square root and the inertial number
+/// with it.
 #[test]
 fn a_prepared_specimen_shears_at_the_shear_stages_own_timestep() {
     let t = tmp();
@@ -374,4 +376,37 @@ fn a_prepared_specimen_shears_at_the_shear_stages_own_timestep() {
     let (_, args) = shear("unstable", &["shear.dt_s=5e-6"]);
     let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
     expect_error(&args, "shear.dt_s = 5.0000e-6 s exceeds the stable limit");
+    // a mass scaling of the shear alone raises the stable limit by its square root: 4 is
+    // not enough for 5e-6 s (twice the box's critical step, 5.14e-6 s, times 0.35), 9 is
+    let (_, args) = shear(
+        "unstable-scaled",
+        &["shear.dt_s=5e-6", "shear.density_scaling=4"],
+    );
+    let args: Vec<&str> = args.iter().map(|s| s.as_str()).collect();
+    expect_error(
+        &args,
+        "shear.dt_s = 5.0000e-6 s exceeds the stable limit 3.5957e-6 s (0.35 x the critical timestep 1.0273e-5 s)",
+    );
+    let (heavy, t_heavy) = run("heavy", &["shear.dt_s=5e-6", "shear.density_scaling=9"]);
+    assert_eq!(
+        same["void_ratio_consolidated"], heavy["void_ratio_consolidated"],
+        "one specimen"
+    );
+    assert_eq!(heavy["density_scaling"], 1.0);
+    assert_eq!(heavy["shear_density_scaling"], 9.0);
+    assert_eq!(same["shear_density_scaling"], 1.0);
+    close(
+        "shear steps at 1e-6 s over those at 5e-6 s",
+        (steps(&same) - warm) / (steps(&heavy) - warm),
+        5.0,
+        0.01,
+    );
+    close("time to the target strain at 5e-6 s", t_heavy, t_same, 1e-3);
+    // I = gamma_dot d sqrt(rho / p): nine times the inertia, three times the number
+    close(
+        "inertial number at a mass scaling of 9 over the real masses'",
+        heavy["inertial_number"].as_f64().unwrap() / same["inertial_number"].as_f64().unwrap(),
+        3.0,
+        0.02,
+    );
 }

@@ -9,7 +9,7 @@ pub const DEFAULT_SAFETY: f64 = 0.35;
 
 /// The critical timestep (s): the smallest over particles of the Rayleigh time (Hertz
 /// contacts) and of sqrt(m / k) (linear contacts; k the largest normal stiffness any of the
-/// particle's models uses). A stable explicit step is a fraction of it (`DEFAULT_SAFETY`).
+/// particle's models uses). Both take the particle's mass as it is, so a mass scaling counts. A stable explicit step is a fraction of it (`DEFAULT_SAFETY`).
 pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interactions) -> f64 {
     let mut dt = f64::INFINITY;
     for i in 0..p.len() {
@@ -22,7 +22,7 @@ pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interact
             let t = match model.normal {
                 NormalModel::Hertz(_) => rayleigh_time(
                     p.radius[i],
-                    m.density_kg_m3,
+                    density(p, i),
                     m.shear_modulus_pa(),
                     m.poisson_ratio,
                 ),
@@ -32,4 +32,47 @@ pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interact
         }
     }
     dt
+}
+
+/// Particle `i`'s density as its mass makes it (kg/m^3): its material's, times any mass
+/// scaling.
+fn density(p: &Particles, i: usize) -> f64 {
+    p.mass[i] / (4.0 / 3.0 * std::f64::consts::PI * p.radius[i].powi(3))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scenario::common::ContactSpec;
+    use crate::Vec3;
+
+    /// The critical step of Hertz contacts is the Rayleigh time of the smallest sphere,
+    /// pi r sqrt(rho / G) / (0.1631 nu + 0.8766), written out here; a sphere made four times
+    /// heavier (a mass scaling) has a step twice as long, not sqrt(2) or four times.
+    #[test]
+    fn the_critical_step_is_the_rayleigh_time_of_the_mass_as_it_is() {
+        let (g, nu, rho) = (78.1e9, 0.28, 7830.0);
+        let steel = Material::from_shear_modulus(g, nu, rho).unwrap();
+        let interactions = ContactSpec::default()
+            .interactions(std::slice::from_ref(&steel), &[])
+            .unwrap();
+        let mut p = Particles::default();
+        let r = 0.0047625;
+        p.push(Vec3::zeros(), r, rho, 0);
+        p.push(Vec3::new(0.1, 0.0, 0.0), 2.0 * r, rho, 0);
+        let rayleigh = std::f64::consts::PI * r * (rho / g).sqrt() / (0.1631 * nu + 0.8766);
+        let real = critical_timestep(&p, &[steel], &interactions);
+        assert!(
+            (real / rayleigh - 1.0).abs() < 1e-9,
+            "{real} against {rayleigh}"
+        );
+        for i in 0..p.len() {
+            p.mass[i] *= 4.0;
+        }
+        let heavy = critical_timestep(&p, &[steel], &interactions);
+        assert!(
+            (heavy / real - 2.0).abs() < 1e-9,
+            "{heavy} against 2 x {real}"
+        );
+    }
 }

@@ -61,7 +61,7 @@ impl ShearSetup {
             rate: sh.velocity_m_s / h0,
             d_mean: 2.0 * st.grains.iter().map(|g| g.radius).sum::<f64>() / st.grains.len() as f64,
             rho: st.built.materials[st.built.particle_material as usize].density_kg_m3
-                * sc.simulation.density_scaling(),
+                * sc.shear_density_scaling(),
             max_steps: (10.0 * sh.target_strain_pct / 100.0 * h0 / sh.velocity_m_s / dt) as u64
                 * if cyclic {
                     (sh.max_cycles as u64 + 1) * 4

@@ -62,8 +62,10 @@ pub struct ShearSummary {
     pub coordination_consolidated: f64,
     /// Effects switched on.
     pub effects: Vec<String>,
-    /// Density scaling factor.
+    /// Mass scaling of preparation and consolidation (`simulation.density_scaling`).
     pub density_scaling: f64,
+    /// Mass scaling of the shear stage (`shear.density_scaling`, default the one above).
+    pub shear_density_scaling: f64,
     /// Seed of the specimen.
     pub seed: u64,
     /// Neighbour-list builds in the kept preparation and the shear stage.
@@ -234,6 +236,7 @@ fn shear_with(
         coordination_consolidated: specimen.coordination,
         effects: shear.effects.clone(),
         density_scaling: sc.simulation.density_scaling(),
+        shear_density_scaling: sc.shear_density_scaling(),
         seed: specimen.seed,
         neighbour_builds: r.engine.neighbours.builds,
         resumed_at_step,

@@ -298,6 +298,11 @@ pub struct ShearSpec {
     /// critical timestep like `simulation.dt_s`; the consolidated specimen is the same either
     /// way, so runs that differ only by it shear one specimen.
     pub dt_s: Option<f64>,
+    /// Mass scaling of the shear stage (>= 1); default `simulation.density_scaling`. The
+    /// grains' masses and moments of inertia are this many times their real ones in shear,
+    /// their weights true; the critical timestep grows by its square root. The consolidated
+    /// specimen is the same either way ([`ShearScenario::shear_density_scaling`]).
+    pub density_scaling: Option<f64>,
 }
 
 /// `[measurement]`: the measurement spheres MS1-MS13 (layout in
@@ -400,7 +405,6 @@ pub struct Built {
 }
 
 impl ShearScenario {
-    /// Check what the types cannot.
     /// What a consolidated specimen depends on, as text: every section but `[shear]`,
     /// `[measurement]`, the title and the runaway guard. A checkpoint written under one
     /// fingerprint serves every scenario with the same one, so the shear settings can change

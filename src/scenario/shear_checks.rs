@@ -10,14 +10,29 @@ use crate::error::{bail, Result};
 impl ShearScenario {
     /// The shear stage's own timestep, if it has one, against the specimen's critical step
     /// (by the rule of `simulation.dt_s`): checked before the preparation and again when a
-    /// prepared specimen is sheared.
+    /// prepared specimen is sheared. `critical` is the consolidated specimen's; the shear's
+    /// mass scaling raises it by the square root of [`ShearScenario::shear_mass_ratio`].
     pub fn check_shear_timestep(&self, critical: f64) -> Result<()> {
         match self.shear.dt_s {
-            Some(dt) => self
-                .simulation
-                .check_stage_timestep("shear.dt_s", dt, critical),
+            Some(dt) => self.simulation.check_stage_timestep(
+                "shear.dt_s",
+                dt,
+                critical * self.shear_mass_ratio().sqrt(),
+            ),
             None => Ok(()),
         }
+    }
+
+    /// The shear stage's mass scaling: `shear.density_scaling`, or the one of all stages.
+    pub fn shear_density_scaling(&self) -> f64 {
+        self.shear
+            .density_scaling
+            .unwrap_or_else(|| self.simulation.density_scaling())
+    }
+
+    /// How many times heavier the grains are in shear than in the consolidated specimen.
+    pub fn shear_mass_ratio(&self) -> f64 {
+        self.shear_density_scaling() / self.simulation.density_scaling()
     }
 
     /// Check every section; the first key out of its range is named.
@@ -167,6 +182,9 @@ impl ShearSpec {
             if !(dt > 0.0) || !dt.is_finite() {
                 bail!("shear.dt_s = {dt} must be a positive time (s)");
             }
+        }
+        if let Some(d) = sh.density_scaling {
+            super::simulation::density_scaling("shear.density_scaling", d)?;
         }
         Ok(())
     }

@@ -136,9 +136,7 @@ impl SimulationSpec {
             }
         }
         if let Some(d) = self.density_scaling {
-            if !(d >= 1.0) || !d.is_finite() {
-                bail!("simulation.density_scaling = {d} must be >= 1");
-            }
+            density_scaling("simulation.density_scaling", d)?;
         }
         if let Some(c) = self.checkpoint_interval_s {
             positive_seconds("checkpoint_interval_s", c)?;
@@ -211,6 +209,14 @@ impl SimulationSpec {
     pub fn checkpoint_interval_s(&self) -> f64 {
         self.checkpoint_interval_s.unwrap_or(300.0)
     }
+}
+
+/// A mass scaling read from `key`: a finite factor of at least 1 (1 = the real masses).
+pub(crate) fn density_scaling(key: &str, d: f64) -> Result<()> {
+    if !(d >= 1.0) || !d.is_finite() {
+        bail!("{key} = {d} must be >= 1");
+    }
+    Ok(())
 }
 
 /// Default of `simulation.max_overlap_fraction`.

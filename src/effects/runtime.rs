@@ -84,7 +84,8 @@ impl Effect for RingRingFriction {
         if ctx.stage != Stage::Shear || self.mu == 0.0 {
             return;
         }
-        let g = ctx.world.gravity.norm();
+        // the rings' weights: their masses are real, whatever the grains' scaling
+        let g = ctx.world.real_gravity().norm();
         let lateral = ctx.device.lateral.clone();
         let bodies = &mut ctx.device.bodies.bodies;
         let n = lateral.len();

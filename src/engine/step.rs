@@ -19,8 +19,12 @@ pub struct World {
     pub walls: WallSet,
     /// Contact models.
     pub interactions: Interactions,
-    /// Gravitational acceleration (m/s^2).
+    /// Gravitational acceleration on the grains' masses as they are (m/s^2): the real one
+    /// over `mass_scaling`, so that weights stay true ([`World::real_gravity`]).
     pub gravity: Vec3,
+    /// How many times the grains' masses and moments of inertia exceed their real ones
+    /// (1 = none; a scenario's `density_scaling`).
+    pub mass_scaling: f64,
     /// Timestep (s).
     pub dt: f64,
     /// Simulated time (s).
@@ -52,6 +56,7 @@ impl World {
             walls,
             interactions,
             gravity: Vec3::zeros(),
+            mass_scaling: 1.0,
             dt,
             time: 0.0,
             steps: 0,
@@ -63,6 +68,28 @@ impl World {
     /// The same world under gravitational acceleration `g` (m/s^2).
     pub fn with_gravity(self, gravity: Vec3) -> Self {
         Self { gravity, ..self }
+    }
+
+    /// The real gravitational acceleration (m/s^2), whatever the mass scaling: what bodies
+    /// of real mass (rings, caps) weigh under.
+    pub fn real_gravity(&self) -> Vec3 {
+        self.gravity * self.mass_scaling
+    }
+
+    /// Make every grain's mass and moment of inertia `ratio` times heavier and gravity as
+    /// many times weaker, so that weights stay as they were (a ratio of 1 changes nothing, to
+    /// the bit).
+    pub fn scale_masses(&mut self, ratio: f64) {
+        if ratio == 1.0 {
+            return;
+        }
+        let p = &mut self.particles;
+        for (m, j) in p.mass.iter_mut().zip(p.inertia.iter_mut()) {
+            *m *= ratio;
+            *j *= ratio;
+        }
+        self.gravity /= ratio;
+        self.mass_scaling *= ratio;
     }
 
     /// The same world with PFC local damping `alpha`.
@@ -320,5 +347,40 @@ impl Engine {
             .iter()
             .filter(|o| o.overlap > 0.0)
             .count()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A mass scaling makes the grains heavier and leaves their weights, and the real
+    /// gravity that bodies of real mass weigh under, as they were; a ratio of 1 changes no bit.
+    #[test]
+    fn a_mass_scaling_keeps_the_weights_and_the_real_gravity() {
+        let mut p = Particles::default();
+        p.push(Vec3::zeros(), 0.003, 2650.0, 0);
+        p.push(Vec3::new(0.01, 0.0, 0.0), 0.005, 2650.0, 0);
+        let interactions = crate::scenario::common::ContactSpec::default()
+            .interactions(&[contact::Material::new(70e9, 0.25, 2650.0).unwrap()], &[])
+            .unwrap();
+        let g = Vec3::new(0.0, 0.0, -9.81);
+        let mut w = World::new(p, Default::default(), interactions, 1e-6).with_gravity(g);
+        let (m0, j0) = (w.particles.mass.clone(), w.particles.inertia.clone());
+        w.scale_masses(1.0);
+        assert_eq!((w.particles.mass.clone(), w.gravity), (m0.clone(), g));
+        w.scale_masses(3.0);
+        w.scale_masses(1.5);
+        for i in 0..2 {
+            assert!((w.particles.mass[i] / m0[i] - 4.5).abs() < 1e-14);
+            assert!((w.particles.inertia[i] / j0[i] - 4.5).abs() < 1e-14);
+            let weight = w.particles.mass[i] * w.gravity.z;
+            assert!(
+                (weight / (m0[i] * g.z) - 1.0).abs() < 1e-14,
+                "weight {weight}"
+            );
+        }
+        assert_eq!(w.mass_scaling, 4.5);
+        assert!((w.real_gravity() - g).norm() < 1e-14 * g.norm());
     }
 }

@@ -82,6 +82,7 @@ struct Checkpoint {
     /// Contact models as they were (effects may change friction during shear).
     interactions: crate::engine::Interactions,
     gravity: Vec3,
+    mass_scaling: f64,
     dt: f64,
     time: f64,
     steps: u64,
@@ -158,6 +159,7 @@ impl ConsolidatedSpecimen {
                 .collect(),
             interactions: w.interactions.clone(),
             gravity: w.gravity,
+            mass_scaling: w.mass_scaling,
             dt: w.dt,
             time: w.time,
             steps: w.steps,
@@ -245,6 +247,7 @@ impl ConsolidatedSpecimen {
             w.normal_sum = s.normal_sum;
         }
         world.gravity = ck.gravity;
+        world.mass_scaling = ck.mass_scaling;
         world.dt = ck.dt;
         world.time = ck.time;
         world.steps = ck.steps;

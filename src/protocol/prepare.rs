@@ -202,8 +202,9 @@ impl Stages {
         }
         let interactions =
             self.interactions(0.0, false, self.sc.preparation.expansion_part_friction)?;
-        let world = World::new(p, walls, interactions, self.sc.simulation.dt_s)
+        let mut world = World::new(p, walls, interactions, self.sc.simulation.dt_s)
             .with_local_damping(self.sc.preparation.local_damping);
+        world.mass_scaling = scale;
         Ok((world, device))
     }
 }
@@ -309,7 +310,7 @@ pub(crate) fn settle(
         *m = pr.mu_r.unwrap_or(g.mu_r);
     }
     // with density scaling the inertia grows but the weight must not
-    world.gravity = sc.simulation.gravity(Kind::Shear) / sc.simulation.density_scaling();
+    world.gravity = sc.simulation.gravity(Kind::Shear) / world.mass_scaling;
     for n in 0..pr.settle_steps {
         engine
             .step(world, &mut device.bodies)

@@ -89,21 +89,6 @@ fn log_row(
     Ok(())
 }
 
-/// The shear's mass scaling on the consolidated specimen: every grain's mass and moment of
-/// inertia `ratio` times heavier, gravity `ratio` times weaker, so that weights stay as they
-/// were (a ratio of 1 changes nothing, to the bit).
-fn scale_masses(world: &mut World, ratio: f64) {
-    if ratio == 1.0 {
-        return;
-    }
-    let p = &mut world.particles;
-    for (m, j) in p.mass.iter_mut().zip(p.inertia.iter_mut()) {
-        *m *= ratio;
-        *j *= ratio;
-    }
-    world.gravity /= ratio;
-}
-
 /// The start of shear: rings carried by the top cap, drives, effects' stage start, the warm
 /// steps at the working friction, the reference state and the first files.
 fn begin_shear(
@@ -133,7 +118,8 @@ fn begin_shear(
         sc.check_shear_timestep(critical)?;
         world.dt = dt;
     }
-    scale_masses(world, sc.shear_mass_ratio());
+    // the shear's own mass scaling, on top of the one the specimen was made with
+    world.scale_masses(sc.shear_mass_ratio());
     // the rings the top cap sits in, and those fixed below them, stay with it
     if sc.device.kind == "stacked_ring" {
         let (_, top_face) = boundary::cap_faces(world, device);

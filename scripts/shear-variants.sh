@@ -11,10 +11,11 @@
 # overrides), each run with `run --resume` on a copy. JOBS runs at a time (default 2, one
 # thread each). OUT.md gets a table per variant: for each seed the rms over the strain of
 # tau (variant minus base), the peak tau of both, sigma'_v at the end of both, the inertial
-# number, the mean unbalanced-force ratio, the top/bottom difference, the shear steps and
-# wall seconds; then the rms between packings at the base, every pair of seeds.
+# number, the mean unbalanced-force ratio, the top/bottom difference, the shear steps, wall
+# seconds and (cyclic) the cycles to liquefaction; then the rms between packings at the
+# base, every pair of seeds.
 set -u
-[ $# -ge 4 ] || { sed -n '2,15p' "$0"; exit 2; }
+[ $# -ge 4 ] || { sed -n '2,16p' "$0"; exit 2; }
 OUT=$1
 SEEDS=$2
 SC=$3
@@ -22,7 +23,11 @@ shift 3
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 BIN="${BIN:-$ROOT/target/release/sheardem}"
 [ -x "$BIN" ] || (cd "$ROOT" && cargo build --release --quiet) || exit 1
-WORK="${WORK:-$(mktemp -d)}"
+# WORK keeps the runs, and a rerun reuses the finished ones; without it they go at the end
+if [ -z "${WORK:-}" ]; then
+  WORK="$(mktemp -d)"
+  trap 'rm -rf "$WORK"' EXIT
+fi
 mkdir -p "$WORK"
 export BIN WORK SC
 prep() { # seed
@@ -85,11 +90,11 @@ def cols(r):
     s = r["s"]
     return (f'{max(r["tau"]):.2f} | {r["sv"]:.2f} | {s["inertial_number"]:.2e} | '
             f'{s["unbalanced_ratio_mean"]:.2e} | {s["top_bottom_difference"]:.3f} | '
-            f'{s["steps"] - r["prep_steps"]} | {r["wall"]:.0f}')
+            f'{s["steps"] - r["prep_steps"]} | {r["wall"]:.0f} | {s.get("cycles_to_liquefaction") or ""}')
 for k, v in enumerate(variants, 1):
     lines += [f"## `{v}` against the scenario's shear", "",
-              "| seed | tau rms, variant - base (kPa) | peak tau (kPa) | sigma'_v at the end (kPa) | I | unbalanced | top/bottom | shear steps | wall (s) |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "| seed | tau rms, variant - base (kPa) | peak tau (kPa) | sigma'_v at the end (kPa) | I | unbalanced | top/bottom | shear steps | wall (s) | cycles to liquefaction |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
     diffs = []
     for s in seeds:
         r = load(s, f"v{k}")

@@ -9,7 +9,7 @@
 # Each seed is prepared once (`sheardem prepare`); its consolidated checkpoint is then
 # sheared as the scenario says (the base) and under each variant (comma-separated --set
 # overrides), each run with `run --resume` on a copy. JOBS runs at a time (default 2, one
-# thread each). OUT.md gets a table per variant: for each seed the rms over the strain of
+# thread each). OUT.md gets a table per variant: for each seed the rms over the strain path of
 # tau (variant minus base), the peak tau of both, sigma'_v at the end of both, the inertial
 # number, the mean unbalanced-force ratio, the top/bottom difference, the shear steps, wall
 # seconds and (cyclic) the cycles to liquefaction; then the rms between packings at the
@@ -63,7 +63,14 @@ out, work, sc, seeds, variants = sys.argv[1], sys.argv[2], sys.argv[3], sys.argv
 def load(seed, label):
     d = f"{work}/run-{seed}-{label}"
     rows = list(csv.DictReader(open(f"{d}/shear.csv")))
-    g = [float(r["gamma_pct"]) for r in rows]
+    # the strain path (the sum of |d gamma|): gamma itself in monotonic shear, and a
+    # monotone abscissa in cyclic shear too
+    g, last, path = [], None, 0.0
+    for r in rows:
+        x = float(r["gamma_pct"])
+        path += 0.0 if last is None else abs(x - last)
+        last = x
+        g.append(path)
     return {
         "g": g, "tau": [float(r["tau_kpa"]) for r in rows],
         "sv": float(rows[-1]["sigma_v_kpa"]), "s": json.load(open(f"{d}/summary.json")),

@@ -169,6 +169,14 @@ fn protocol_cases(good: &str) -> Vec<(&'static str, String, &'static str)> {
             "shear.dt_s = -0.000001 must be a positive time",
         ),
         (
+            // grains lighter in shear than in the specimen shorten the stable step: checked
+            // at the scenario's step too
+            "shear-lighter.toml",
+            good.replace("dt_s = 1.75e-6", "density_scaling = 1")
+                .replace("dt_s = 1e-06", "dt_s = 3e-06\ndensity_scaling = 4"),
+            "simulation.dt_s = 3.0000e-6 s exceeds the stable limit 1.7978e-6 s (0.35 x the critical timestep 5.1367e-6 s)",
+        ),
+        (
             "shear-density-scaling.toml",
             good.replace("dt_s = 1.75e-6", "dt_s = 1.75e-6\ndensity_scaling = 0.5"),
             "shear.density_scaling = 0.5 must be >= 1",

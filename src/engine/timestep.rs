@@ -9,7 +9,8 @@ pub const DEFAULT_SAFETY: f64 = 0.35;
 
 /// The critical timestep (s): the smallest over particles of the Rayleigh time (Hertz
 /// contacts) and of sqrt(m / k) (linear contacts; k the largest normal stiffness any of the
-/// particle's models uses). Both take the particle's mass as it is, so a mass scaling counts. A stable explicit step is a fraction of it (`DEFAULT_SAFETY`).
+/// particle's models uses). Both take the particle's mass as it is, so a mass scaling
+/// counts. A stable explicit step is a fraction of it (`DEFAULT_SAFETY`).
 pub fn critical_timestep(p: &Particles, materials: &[Material], inter: &Interactions) -> f64 {
     let mut dt = f64::INFINITY;
     for i in 0..p.len() {

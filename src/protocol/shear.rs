@@ -108,14 +108,15 @@ fn begin_shear(
     // the working friction and mu_r are in place since the end of consolidation; no local
     // damping in shear; the shear stage's own timestep, if it has one
     world.local_damping = 0.0;
+    // checked here too: a consolidated checkpoint may be sheared with another timestep or
+    // mass scaling
+    let critical = crate::engine::timestep::critical_timestep(
+        &world.particles,
+        &st.built.materials,
+        &world.interactions,
+    );
+    sc.check_shear_timestep(critical)?;
     if let Some(dt) = sh.dt_s {
-        // checked here too: a consolidated checkpoint may be sheared with another timestep
-        let critical = crate::engine::timestep::critical_timestep(
-            &world.particles,
-            &st.built.materials,
-            &world.interactions,
-        );
-        sc.check_shear_timestep(critical)?;
         world.dt = dt;
     }
     // the shear's own mass scaling, on top of the one the specimen was made with

@@ -8,19 +8,19 @@ use super::simulation::Kind;
 use crate::error::{bail, Result};
 
 impl ShearScenario {
-    /// The shear stage's own timestep, if it has one, against the specimen's critical step
-    /// (by the rule of `simulation.dt_s`): checked before the preparation and again when a
-    /// prepared specimen is sheared. `critical` is the consolidated specimen's; the shear's
-    /// mass scaling raises it by the square root of [`ShearScenario::shear_mass_ratio`].
+    /// The shear stage's timestep (its own, or `simulation.dt_s`) against the specimen's
+    /// critical step (by the rule of `simulation.dt_s`): checked before the preparation and
+    /// again when a prepared specimen is sheared. `critical` is the consolidated specimen's;
+    /// the shear's mass scaling changes it by the square root of
+    /// [`ShearScenario::shear_mass_ratio`], so a shear lighter than the specimen is checked
+    /// even at the scenario's step.
     pub fn check_shear_timestep(&self, critical: f64) -> Result<()> {
-        match self.shear.dt_s {
-            Some(dt) => self.simulation.check_stage_timestep(
-                "shear.dt_s",
-                dt,
-                critical * self.shear_mass_ratio().sqrt(),
-            ),
-            None => Ok(()),
-        }
+        let (key, dt) = match self.shear.dt_s {
+            Some(dt) => ("shear.dt_s", dt),
+            None => ("simulation.dt_s", self.simulation.dt_s),
+        };
+        self.simulation
+            .check_stage_timestep(key, dt, critical * self.shear_mass_ratio().sqrt())
     }
 
     /// The shear stage's mass scaling: `shear.density_scaling`, or the one of all stages.

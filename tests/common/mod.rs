@@ -223,10 +223,17 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
             "a pair undecided on the first packings, no growth: {e:?}"
         );
     }
-    if !e.undecided.is_empty() && d.failed_runs.is_empty() {
+    // a pair is named against the best, among the judged: undecided at the largest
+    // ensemble, or at any size where the measurements' own packing could order it either
+    // way (`mistakable`), so a pair before the largest ensemble is no error
+    for [first, other] in &e.undecided {
         assert_eq!(
-            k, MAX_PACKINGS,
-            "undecided before the largest ensemble: {e:?}"
+            first, &d.ranking[0].effect,
+            "a pair not against the best: {e:?}"
+        );
+        assert!(
+            judged.iter().any(|r| &r.effect == other),
+            "{other} named undecided but not judged: {e:?}"
         );
     }
 }

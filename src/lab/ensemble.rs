@@ -18,7 +18,9 @@
 //! scenario as it is on each) up to [`MAX_PACKINGS`], so that its size follows the scatter:
 //! three packings where the best leads clearly, more where the packings' spread hides the
 //! difference. A pair still undecided at the largest ensemble is named in the diagnosis, and
-//! so is a pair whose order the measurements' own packing could have made (`mistakable`).
+//! so is a pair whose order the measurements' own packing could have made (`mistakable`),
+//! and a best whose gain over the scenario as it is one of the scenario's own packings
+//! matches (data with nothing missing could look like the measurements).
 //! Where the ensemble has fewer than three packings (runs failed) the mean error ranks, with
 //! the paired t-test of the errors, packing by packing (the same jackknife of a mean).
 use super::compare::Comparison;
@@ -69,6 +71,13 @@ pub struct Judged {
     pub grew_for: Vec<[String; 2]>,
     /// Pairs of candidates the ensemble cannot tell apart, the better first.
     pub undecided: Vec<[String; 2]>,
+    /// Whether data with nothing missing could favour the best candidate as much as the
+    /// measurements do: one of the scenario's own packings, taken as the measurements
+    /// against the best's ensemble and the scenario's without it, gains as much from the best
+    /// (`mistakable`, the scenario as it is the other candidate). The best is then not
+    /// claimed: its evidence is what one more packing of the scenario gives. False where the
+    /// measurements lie further than [`spread::OUTSIDE`] spreads from the scenario's packings.
+    pub like_nothing_missing: bool,
 }
 
 /// Each judged candidate's errors (by its index in the ranking), packing by packing in the
@@ -324,6 +333,9 @@ pub fn judge(
                     .push([ranking[best].effect.clone(), ranking[other].effect.clone()]);
             }
         }
+        // data further than that from the scenario's own packings are no packing of it
+        let inside = (judged.baseline_spread_misfit).is_none_or(|z| z <= spread::OUTSIDE);
+        judged.like_nothing_missing = inside && mistakable(&m.candidates[&best], &m.base);
     }
     let first = order.iter().map(|&i| ranking[i].clone());
     let rest = (0..ranking.len())

@@ -89,6 +89,18 @@ mod tests {
         assert!(mistakable(&candidate(0.0, 1.7), &candidate(3.0, 1.7)));
     }
 
+    /// The scenario as it is taken as the other candidate (`Judged::like_nothing_missing`):
+    /// measurements that are one more packing of it can favour a small effect as much as
+    /// one of its own packings would; measurements made by a large effect cannot.
+    #[test]
+    fn data_with_nothing_missing_can_look_like_a_small_effect() {
+        // one more packing of the scenario, a third of a spread towards an effect half a
+        // spread away: some packing of the scenario lies as far that way
+        assert!(mistakable(&candidate(0.5, 0.3), &candidate(0.0, 0.3)));
+        // made by an effect three spreads away: no packing of the scenario comes near
+        assert!(!mistakable(&candidate(3.0, 3.0), &candidate(0.0, 3.0)));
+    }
+
     #[test]
     fn the_test_needs_three_packings_of_both() {
         let (best, other) = (candidate(0.0, 0.0), candidate(0.2, 0.0));

@@ -71,13 +71,15 @@ pub struct Judged {
     pub grew_for: Vec<[String; 2]>,
     /// Pairs of candidates the ensemble cannot tell apart, the better first.
     pub undecided: Vec<[String; 2]>,
-    /// Whether data with nothing missing could favour the best candidate as much as the
+    /// The best candidate, where data with nothing missing could favour it as much as the
     /// measurements do: one of the scenario's own packings, taken as the measurements
     /// against the best's ensemble and the scenario's without it, gains as much from the best
-    /// (`mistakable`, the scenario as it is the other candidate). The best is then not
-    /// claimed: its evidence is what one more packing of the scenario gives. False where the
-    /// measurements lie further than [`spread::OUTSIDE`] spreads from the scenario's packings.
-    pub like_nothing_missing: bool,
+    /// (`mistakable`, the scenario as it is the other candidate). The ensemble then does not
+    /// bear it out ([`not_borne_out`]): its evidence is what one more packing of the scenario
+    /// gives. None where the measurements lie further than [`spread::OUTSIDE`] spreads from
+    /// the scenario's packings.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub like_nothing_missing: Option<String>,
 }
 
 /// Each judged candidate's errors (by its index in the ranking), packing by packing in the
@@ -219,6 +221,10 @@ pub fn not_borne_out(r: &Ranked, judged: &Judged) -> Option<String> {
         (Some(l), Some(l0)) if inside && l <= l0 => Some(format!(
             "the data lie inside its spread, yet are no more likely under it than under the scenario as it is (log density {l0:.2} -> {l:.2})"
         )),
+        _ if judged.like_nothing_missing.as_ref() == Some(&r.effect) => Some(format!(
+            "data with nothing missing could look like these: one of the scenario's own {} packings, taken as the measurements, favours it over the scenario as it is as much as they do",
+            judged.packings.len()
+        )),
         _ => None,
     }
 }
@@ -335,7 +341,9 @@ pub fn judge(
         }
         // data further than that from the scenario's own packings are no packing of it
         let inside = (judged.baseline_spread_misfit).is_none_or(|z| z <= spread::OUTSIDE);
-        judged.like_nothing_missing = inside && mistakable(&m.candidates[&best], &m.base);
+        if inside && mistakable(&m.candidates[&best], &m.base) {
+            judged.like_nothing_missing = Some(ranking[best].effect.clone());
+        }
     }
     let first = order.iter().map(|&i| ranking[i].clone());
     let rest = (0..ranking.len())

@@ -46,10 +46,10 @@ pub struct Stepwise {
 /// [`CLAIM_SHARE`] of an error above the scatter between packings, and borne out by the
 /// ensemble (`ensemble::borne_out`: lowering the error packing by packing, and raising the
 /// log density of the measurements above the scenario's as it is where they lie inside its
-/// spread), and not matched by one of the scenario's own packings taken as the measurements
-/// (`Judged::like_nothing_missing`).
+/// spread, and not favoured as much by one of the scenario's own packings taken as the
+/// measurements).
 pub fn claimed(d: &Diagnosis) -> Option<&Ranked> {
-    if d.baseline_error <= d.scatter || d.ensemble.like_nothing_missing {
+    if d.baseline_error <= d.scatter {
         return None;
     }
     let r = d.ranking.first()?;
@@ -202,7 +202,7 @@ mod tests {
                 baseline_log_density: ld[0],
                 grew_for: Vec::new(),
                 undecided: Vec::new(),
-                like_nothing_missing: false,
+                like_nothing_missing: None,
             },
             distortions: Vec::new(),
             verdict: String::new(),
@@ -225,8 +225,11 @@ mod tests {
         assert!(claimed(&diagnosis(0.3, 0.1, 0.5, [None, None])).is_some());
         // one of the scenario's own packings favours it as much as the data: nothing
         let mut alike = diagnosis(0.3, 0.1, 0.5, up);
-        alike.ensemble.like_nothing_missing = true;
+        alike.ensemble.like_nothing_missing = Some(alike.ranking[0].effect.clone());
         assert!(claimed(&alike).is_none());
+        // the test made for another candidate says nothing of this one
+        alike.ensemble.like_nothing_missing = Some("another".into());
+        assert!(claimed(&alike).is_some());
         // the data far outside the candidate's spread (another effect still missing): its
         // errors, lower on every packing, decide, not its density
         let (down, far) = ([Some(2.0), Some(1.5)], Some(7.7));

@@ -74,13 +74,6 @@ pub(crate) fn verdict(
             if let Some(why) = not_borne_out(r, ensemble) {
                 v.push_str(&format!("; but the ensemble does not bear it out: {why}"));
             }
-            if ensemble.like_nothing_missing {
-                v.push_str(&format!(
-                    "; but data with nothing missing could look like these: one of the scenario's own {} packings, taken as the measurements, favours {} over it as much as they do, so nothing is claimed (the specimen's scatter between packings hides the effect)",
-                    ensemble.packings.len(),
-                    r.effect
-                ));
-            }
             if let Some(why) = outside(r, scatter) {
                 v.push_str(&format!(
                     "; even so the data lie outside every candidate's spread ({why})"
@@ -188,10 +181,10 @@ mod tests {
         );
         let plain = say(vec![0.14, 0.15, 0.16]);
         assert!(!plain.contains("bear it out"), "{plain}");
-        assert!(!plain.contains("nothing is claimed"), "{plain}");
+        assert!(!plain.contains("nothing missing"), "{plain}");
         // data one of the scenario's own packings could have made: named, not claimed
         let alike = Judged {
-            like_nothing_missing: true,
+            like_nothing_missing: Some("e".into()),
             ..ensemble.clone()
         };
         let v = verdict(
@@ -204,8 +197,9 @@ mod tests {
         .1;
         assert!(
             v.starts_with("most likely missing: e")
-                && v.contains("data with nothing missing could look like these")
-                && v.contains("nothing is claimed"),
+                && v.contains(
+                    "does not bear it out: data with nothing missing could look like these"
+                ),
             "{v}"
         );
         // a strain scale that matches the data as well names no effect

@@ -223,6 +223,10 @@ pub fn check_ensemble(d: &sheardem::lab::diagnose::Diagnosis) {
             "a pair undecided on the first packings, no growth: {e:?}"
         );
     }
+    // the scenario's own packings are tried against the best alone
+    if let Some(best) = &e.like_nothing_missing {
+        assert_eq!(best, &d.ranking[0].effect, "{e:?}");
+    }
     // a pair is named against the best, among the judged: undecided at the largest
     // ensemble, or at any size where the measurements' own packing could order it either
     // way (`mistakable`), so a pair before the largest ensemble is no error

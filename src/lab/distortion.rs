@@ -5,11 +5,9 @@
 //! either on the channels compared (a soft cap stretches the stress-strain curve much as a
 //! strain scale does). Before an effect is named as missing, each distortion is fitted to
 //! the scenario as it is on the ensemble's first packings, its one parameter by a grid and a
-//! golden section on the mean error of the measurements undone by it: no run is needed. Each
-//! packing is judged at the value the other packings choose, as a candidate effect is
-//! ([`super::ensemble_runs`]), so that a fitted parameter does not flatter the packing it is
-//! judged on. A distortion that matches the data as well as the best effect, packing by
-//! packing, is named beside it, and the effect is not claimed.
+//! golden section on the mean error of the measurements undone by it: no run is needed. A
+//! distortion that matches the data as well as the best effect, packing by packing, is named
+//! beside it, and the effect is not claimed.
 use super::compare::compare;
 use super::measured::Measured;
 use super::probe::{Scored, Study};
@@ -27,8 +25,7 @@ pub struct Distortion {
     /// What it would mean in the laboratory, in words.
     pub meaning: String,
     /// The error of the measurements undone by it against the scenario as it is, on each of
-    /// the ensemble's first packings (the model's first), each at the value fitted on the
-    /// others (at `value` where there is no other).
+    /// the ensemble's first packings (the model's first).
     pub errors: Vec<f64>,
     /// The share of the scenario's mean error on those packings it removes above the scatter
     /// between packings (as a candidate's `explained`).
@@ -67,44 +64,19 @@ fn undo_load_cell_offset(m: &Measured, c: f64) -> Measured {
     out
 }
 
-/// The mean error of `m` undone by `value` against the packings `on` of `packings`, and each.
-fn errors_of(
-    study: &Study,
-    (packings, on): (&[Scored], &[usize]),
-    undo: Undo,
-    value: f64,
-) -> (f64, Vec<f64>) {
+/// The mean error of `m` undone by `value` against each of `packings`, and each.
+fn errors_of(study: &Study, packings: &[Scored], undo: Undo, value: f64) -> (f64, Vec<f64>) {
     let m = undo(&study.measured, value);
-    let e: Vec<f64> = on
+    let e: Vec<f64> = packings
         .iter()
-        .map(|&p| compare(&m, &study.as_simulated(&packings[p])).error)
+        .map(|p| compare(&m, &study.as_simulated(p)).error)
         .collect();
     (e.iter().sum::<f64>() / e.len().max(1) as f64, e)
 }
 
-/// The value in `[lo, hi]` with the least mean error on the packings `on` of the
-/// measurements undone by it.
-fn fit(study: &Study, on: (&[Scored], &[usize]), undo: Undo, (lo, hi): (f64, f64)) -> f64 {
-    minimise(|x: f64| errors_of(study, on, undo, x).0, lo, hi)
-}
-
-/// For `n` packings: each one's error at the value `fit_on` finds on the others, or at `all`
-/// (the value fitted on every packing) where there is no other.
-fn held_out(
-    n: usize,
-    all: f64,
-    fit_on: impl Fn(&[usize]) -> f64,
-    error_on: impl Fn(usize, f64) -> f64,
-) -> Vec<f64> {
-    (0..n)
-        .map(|p| {
-            if n < 2 {
-                return error_on(p, all);
-            }
-            let others: Vec<usize> = (0..n).filter(|&q| q != p).collect();
-            error_on(p, fit_on(&others))
-        })
-        .collect()
+/// The value in `[lo, hi]` with the least mean error of the measurements undone by it.
+fn fit(study: &Study, packings: &[Scored], undo: Undo, lo: f64, hi: f64) -> f64 {
+    minimise(|x: f64| errors_of(study, packings, undo, x).0, lo, hi)
 }
 
 /// The minimum of `f` on `[lo, hi]`: the best of a grid of 41, refined by a golden section
@@ -143,8 +115,7 @@ fn minimise(f: impl Fn(f64) -> f64, lo: f64, hi: f64) -> f64 {
 
 /// Each distortion fitted to the scenario as it is on `packings` (the model's first;
 /// `scatter` the scatter between them), inside its range ([`STRAIN_SCALES`],
-/// [`OFFSET_SHARE`]), and judged on each packing at the value the others choose
-/// ([`held_out`]); one fitted at the range's end removes nothing. Cyclic tests keep their
+/// [`OFFSET_SHARE`]); one fitted at the range's end removes nothing. Cyclic tests keep their
 /// strain amplitude by control, so only the offset is fitted there.
 pub fn fitted(study: &Study, packings: &[Scored], scatter: f64) -> Vec<Distortion> {
     if packings.is_empty() || study.measured.samples.is_empty() {
@@ -166,20 +137,13 @@ pub fn fitted(study: &Study, packings: &[Scored], scatter: f64) -> Vec<Distortio
         -OFFSET_SHARE * s0,
         OFFSET_SHARE * s0,
     ));
-    let all: Vec<usize> = (0..packings.len()).collect();
     // the scenario as it is against the measurements as logged
-    let e0 = errors_of(study, (packings, &all), |m, _| m.clone(), 0.0).0;
+    let e0 = errors_of(study, packings, |m, _| m.clone(), 0.0).0;
     kinds
         .into_iter()
         .map(|(name, undo, lo, hi)| {
-            let value = fit(study, (packings, &all), undo, (lo, hi));
-            let errors = held_out(
-                packings.len(),
-                value,
-                |others| fit(study, (packings, others), undo, (lo, hi)),
-                |p, v| errors_of(study, (packings, &[p]), undo, v).0,
-            );
-            let e = errors.iter().sum::<f64>() / errors.len() as f64;
+            let value = fit(study, packings, undo, lo, hi);
+            let (e, errors) = errors_of(study, packings, undo, value);
             // a fit at the end of the range asks more of the instrument than it could be
             // off by: what it removes is the shape of the misfit, not a distortion
             let at_end = (value - lo).min(hi - value) < 0.01 * (hi - lo);
@@ -249,7 +213,7 @@ pub fn rival<'a>(
 
 #[cfg(test)]
 mod tests {
-    use super::{held_out, minimise, undo_load_cell_offset, undo_strain_scale, STRAIN_SCALES};
+    use super::{minimise, undo_load_cell_offset, undo_strain_scale, STRAIN_SCALES};
     use crate::lab::compare::compare;
     use crate::lab::measured::{Measured, Metadata, Sample};
 
@@ -313,30 +277,6 @@ mod tests {
             36.0,
         );
         assert!((c - 15.0).abs() < 0.1, "{c}");
-    }
-
-    #[test]
-    fn each_packing_is_judged_at_the_value_the_others_choose() {
-        // packing q's error at v is (v - t_q)^2: fitted on a set, the value is its mean
-        let t = [1.0, 1.1, 1.6];
-        let fit_on =
-            |on: &[usize]| minimise(|v| on.iter().map(|&q| (v - t[q]).powi(2)).sum(), 0.5, 2.0);
-        let error_on = |p: usize, v: f64| (v - t[p]).powi(2);
-        let all = fit_on(&[0, 1, 2]);
-        assert!((all - 3.7 / 3.0).abs() < 1e-6, "{all}");
-        let e = held_out(3, all, fit_on, error_on);
-        // the others' means 1.35, 1.3, 1.05: each packing predicted, not fitted
-        for (got, want) in e
-            .iter()
-            .zip([0.35f64.powi(2), 0.2f64.powi(2), 0.55f64.powi(2)])
-        {
-            assert!((got - want).abs() < 1e-6, "{got} {want}");
-        }
-        // in-sample the mean error would be 0.0689, (2/3)^2 of the 0.155 predicted
-        let mean = e.iter().sum::<f64>() / 3.0;
-        assert!((mean - 0.155).abs() < 1e-6, "{mean}");
-        // one packing alone: at the value fitted on it
-        assert_eq!(held_out(1, 1.0, |_| unreachable!(), |_, v| v), vec![1.0]);
     }
 
     #[test]

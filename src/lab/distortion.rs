@@ -8,6 +8,13 @@
 //! golden section on the mean error of the measurements undone by it: no run is needed. A
 //! distortion that matches the data as well as the best effect, packing by packing, is named
 //! beside it, and the effect is not claimed.
+//!
+//! A distortion is judged on the packings it was fitted on, where a candidate effect stands on
+//! each packing at the value the others choose (`ensemble_runs`). That favours the distortion,
+//! and is meant to: a distortion never makes a claim, it only keeps one back, so leaning its
+//! way errs towards claiming nothing. Judged at held-out values instead, on a stacked-ring
+//! draw with nothing hidden (docs/tutorial.md), a strain scale's share fell from 0.39 to 0.25,
+//! below the friction schedule's 0.35, which was then claimed.
 use super::compare::compare;
 use super::measured::Measured;
 use super::probe::{Scored, Study};

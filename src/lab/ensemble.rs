@@ -198,8 +198,9 @@ pub fn improves(errors: &[f64], base: &[f64]) -> bool {
 
 /// Whether the ensemble bears out candidate `r` against the scenario as it is (`judged`): its
 /// errors below the scenario's packing by packing beyond what the packings allow
-/// ([`improving`], where that test can be made), and its log density above the scenario's
-/// where the data lie inside its spread. Further out ([`spread::OUTSIDE`]) something else is
+/// ([`improving`], where that test can be made), its log density above the scenario's
+/// where the data lie inside its spread, and no one of the scenario's own packings favouring
+/// it as much as the data do ([`Judged::like_nothing_missing`]). Further out ([`spread::OUTSIDE`]) something else is
 /// missing too: a candidate that is part of the answer then misses by what is still missing,
 /// and its packings, agreeing with each other, make the data less likely than the scenario's
 /// wider spread does, so its density is no evidence against it.

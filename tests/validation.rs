@@ -46,6 +46,21 @@ fn fake_run(dir: &Path) {
     std::fs::write(dir.join("summary.json"), summary).unwrap();
 }
 
+/// The lines of `run` in the document `md`: reproduced / not reproduced / cannot be read.
+fn verdicts(md: &str, run: &str) -> String {
+    let judged = |v: &str| {
+        md.lines()
+            .filter(|l| l.contains(&format!("| `{run}` |")) && l.ends_with(v))
+            .count()
+    };
+    format!(
+        "{} / {} / {}",
+        judged("| reproduced |"),
+        judged("| **not reproduced** |"),
+        judged("| cannot be read from this run |")
+    )
+}
+
 #[test]
 fn seed_a_collected_run_is_thinned_and_judged() {
     let t = tmp();
@@ -121,6 +136,11 @@ fn seed_a_collected_run_is_thinned_and_judged() {
     assert!(line("r_u at 10 %: positive").contains("| reproduced |"));
     // rows of other scenarios have no run
     assert!(md.contains("| no committed run | | | not run |"));
+    // the scenario has no full-size run: its lines are the quick twin's, counted by verdict
+    let quick = verdicts(&md, "mono-s4");
+    assert!(!quick.starts_with("0 / 0"), "{quick}");
+    let by_scenario = format!("| gravel/mono-100kPa-Dr49 | **none** | - | {quick} |");
+    assert!(md.contains(&by_scenario), "no {by_scenario}:\n{md}");
 
     // the same curves as a C-4 run: its stress ratio almost doubles from 3.75 % (14.5 / 34.4)
     // to 10 % (50 / 60), the strain hardening the seed's C-4 does not show
@@ -147,6 +167,10 @@ fn seed_a_collected_run_is_thinned_and_judged() {
     let value: f64 = hardening.split('|').nth(6).unwrap().trim().parse().unwrap();
     assert!((value - 0.97).abs() < 0.03, "{hardening}");
     assert!(hardening.contains("**not reproduced**"), "{hardening}");
+    // a full-size run is named beside its scenario, its lines apart from a quick twin's
+    let full = verdicts(&md, "c4-s4");
+    let by_scenario = format!("| steel/C-4 | `c4-s4` | {full} | - |");
+    assert!(md.contains(&by_scenario), "no {by_scenario}:\n{md}");
 }
 
 #[test]

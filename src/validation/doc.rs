@@ -4,6 +4,7 @@ use super::seed::{rows, SeedRow, Verdict};
 use super::{read_runs, RunData};
 use crate::output::write_atomic;
 use crate::Result;
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -18,6 +19,25 @@ pub struct Tally {
     pub not_run: usize,
     /// Lines whose run cannot give the number (the test ended early, no MS1, ...).
     pub not_computable: usize,
+}
+
+/// One scenario's lines: reproduced, not reproduced, cannot be read; from its full-size runs
+/// and from its quick twins apart.
+#[derive(Debug, Default, Clone, Copy)]
+struct ScenarioLines {
+    full: [usize; 3],
+    quick: [usize; 3],
+}
+
+impl ScenarioLines {
+    fn count(&mut self, run: &RunData, outcome: usize) {
+        let counts = if run.is_quick() {
+            &mut self.quick
+        } else {
+            &mut self.full
+        };
+        counts[outcome] += 1;
+    }
 }
 
 fn value(x: f64) -> String {
@@ -63,7 +83,13 @@ fn difference(r: &SeedRow, x: f64) -> String {
 }
 
 /// The table's lines for one of the seed's rows: one per applicable run, full size first.
-fn lines(r: &SeedRow, runs: &[RunData], tally: &mut Tally, out: &mut String) {
+fn lines(
+    r: &SeedRow,
+    runs: &[RunData],
+    tally: &mut Tally,
+    by_scenario: &mut BTreeMap<String, ScenarioLines>,
+    out: &mut String,
+) {
     let mut applicable: Vec<&RunData> = runs
         .iter()
         .filter(|run| r.applies_to(run.full_size_scenario()))
@@ -83,19 +109,25 @@ fn lines(r: &SeedRow, runs: &[RunData], tally: &mut Tally, out: &mut String) {
     }
     for run in applicable {
         let name = format!("`{}`", run.name);
+        let counts = by_scenario
+            .entry(run.full_size_scenario().to_string())
+            .or_default();
         match compute(&r.quantity, run) {
             None => {
                 tally.not_computable += 1;
+                counts.count(run, 2);
                 let _ = writeln!(out, "{head}| {name} | - | | cannot be read from this run |");
             }
             Some(x) => {
                 let verdict = match r.judge(x) {
                     Verdict::Reproduced => {
                         tally.reproduced += 1;
+                        counts.count(run, 0);
                         "reproduced"
                     }
                     Verdict::NotReproduced => {
                         tally.not_reproduced += 1;
+                        counts.count(run, 1);
                         "**not reproduced**"
                     }
                 };
@@ -108,6 +140,44 @@ fn lines(r: &SeedRow, runs: &[RunData], tally: &mut Tally, out: &mut String) {
             }
         }
     }
+}
+
+/// The lines of each scenario the committed runs stand for, its full-size runs' apart from
+/// its quick twins': where a scenario has no full-size run, its quick twin is all there is.
+fn scenario_table(
+    runs: &[RunData],
+    by_scenario: &BTreeMap<String, ScenarioLines>,
+    md: &mut String,
+) {
+    md.push_str(
+        "## By scenario\n\nEach scenario the committed runs stand for, with its full-size runs \
+         and its lines: reproduced / not reproduced / cannot be read from the run. A scenario \
+         with no full-size run is judged on its quick twin alone.\n\n\
+         | scenario | full-size runs | full size | quick twin |\n|---|---|---|---|\n",
+    );
+    let cell = |c: [usize; 3]| match c {
+        [0, 0, 0] => "-".to_string(),
+        [a, b, n] => format!("{a} / {b} / {n}"),
+    };
+    for (scenario, c) in by_scenario {
+        let full: Vec<String> = runs
+            .iter()
+            .filter(|run| !run.is_quick() && run.full_size_scenario() == scenario)
+            .map(|run| format!("`{}`", run.name))
+            .collect();
+        let full = if full.is_empty() {
+            "**none**".to_string()
+        } else {
+            full.join(", ")
+        };
+        let _ = writeln!(
+            md,
+            "| {scenario} | {full} | {} | {} |",
+            cell(c.full),
+            cell(c.quick)
+        );
+    }
+    md.push('\n');
 }
 
 /// Write the validation document for the runs under `results` to `out`; `notes` (markdown,
@@ -148,8 +218,9 @@ pub fn write(results: &Path, out: &Path, notes: Option<&Path>) -> Result<Tally> 
     }
     let mut table = String::new();
     let mut tally = Tally::default();
+    let mut by_scenario = BTreeMap::new();
     for r in &seed_rows {
-        lines(r, &runs, &mut tally, &mut table);
+        lines(r, &runs, &mut tally, &mut by_scenario, &mut table);
     }
     let _ = writeln!(
         md,
@@ -161,6 +232,7 @@ pub fn write(results: &Path, out: &Path, notes: Option<&Path>) -> Result<Tally> 
         tally.not_computable,
         tally.not_run
     );
+    scenario_table(&runs, &by_scenario, &mut md);
     md.push_str("## The seed's numbers\n\n");
     md.push_str(
         "| seed section | what | seed (lab) | accepted | run | sheardem | difference | verdict |\n",

@@ -303,7 +303,7 @@ fn synthesize_lab(
         Progress::silent(),
     )
     .unwrap();
-    distort(&csv, h, rng);
+    let label = distort(&csv, h, rng).unwrap_or(label);
     let measured = sheardem::lab::measured::read(&csv).unwrap();
     (measured, label, truth)
 }
@@ -450,25 +450,20 @@ fn evidence(d: &diagnose::Diagnosis) -> String {
     )
 }
 
-/// A distortion outside the catalogue, written into the measurements.
-fn distort(csv: &std::path::Path, h: Hidden, rng: &mut rand_pcg::Pcg64) {
+/// A distortion outside the catalogue, written into the measurements; with its label, the
+/// value drawn. A mis-measured height scales every logged strain, the strain at which the
+/// rings' displacements are logged too (the displacements themselves are measured).
+fn distort(csv: &std::path::Path, h: Hidden, rng: &mut rand_pcg::Pcg64) -> Option<String> {
     let (column, scale, offset) = match h {
         Hidden::StrainScale(lo, hi) => ("gamma_pct", rng.gen_range(lo..=hi), 0.0),
         Hidden::LoadCellOffset(lo, hi) => ("sigma_v_kpa", 1.0, rng.gen_range(lo..=hi)),
-        _ => return,
+        _ => return None,
     };
-    let text = std::fs::read_to_string(csv).unwrap();
-    let mut lines = text.lines();
-    let header = lines.next().unwrap();
-    let k = header.split(',').position(|c| c == column).unwrap();
-    let mut out = vec![header.to_string()];
-    for l in lines {
-        let mut f: Vec<String> = l.split(',').map(String::from).collect();
-        let x: f64 = f[k].parse().unwrap();
-        f[k] = format!("{}", x * scale + offset);
-        out.push(f.join(","));
+    rewrite_column(csv, column, scale, offset);
+    let rings = sheardem::lab::rings::beside(csv);
+    if scale != 1.0 && rings.is_file() {
+        rewrite_column(&rings, column, scale, 0.0);
     }
-    std::fs::write(csv, out.join("\n") + "\n").unwrap();
     // the offset reads in the sidecar's sigma'_v0 too, as the laboratory logged it
     let side = sheardem::lab::measured::sidecar(csv);
     if offset != 0.0 && side.is_file() {
@@ -479,4 +474,25 @@ fn distort(csv: &std::path::Path, h: Hidden, rng: &mut rand_pcg::Pcg64) {
         }
         std::fs::write(&side, v.to_string()).unwrap();
     }
+    Some(if offset != 0.0 {
+        format!("load cell +{offset:.1} kPa")
+    } else {
+        format!("strain x{scale:.3}")
+    })
+}
+
+/// `column` of the CSV file `path` read as `x * scale + offset`.
+fn rewrite_column(path: &std::path::Path, column: &str, scale: f64, offset: f64) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header = lines.next().unwrap();
+    let k = header.split(',').position(|c| c == column).unwrap();
+    let mut out = vec![header.to_string()];
+    for l in lines {
+        let mut f: Vec<String> = l.split(',').map(String::from).collect();
+        let x: f64 = f[k].parse().unwrap();
+        f[k] = format!("{}", x * scale + offset);
+        out.push(f.join(","));
+    }
+    std::fs::write(path, out.join("\n") + "\n").unwrap();
 }

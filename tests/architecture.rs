@@ -238,11 +238,17 @@ fn anyhow_only_at_the_command_line() {
 
 #[test]
 fn no_file_is_longer_than_a_reader_can_hold() {
+    let files = workspace_sources();
+    assert!(files.len() > 80, "only {} files", files.len());
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let mut long = Vec::new();
-    for p in sources() {
+    for p in files {
         let n = std::fs::read_to_string(&p).unwrap().lines().count();
         if n > MAX_LINES {
-            long.push(format!("{} has {n} lines", module_of(&p).join("::")));
+            long.push(format!(
+                "{} has {n} lines",
+                p.strip_prefix(root).unwrap().display()
+            ));
         }
     }
     assert!(long.is_empty(), "files above {MAX_LINES} lines: {long:?}");

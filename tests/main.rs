@@ -10,6 +10,7 @@ mod free_form;
 mod fuzz;
 mod guard;
 mod lab;
+mod lab_calibrate;
 mod lab_draw;
 mod lab_hidden;
 mod lab_rings;

@@ -357,7 +357,8 @@ fn synth_writes_lab_channels_that_compare_reads() {
 /// the study shears the packing's kept consolidated specimen, synth makes the whole test from
 /// nothing, and the two differ only by the logger's resampling. A difference beyond it would
 /// stand between every laboratory packing of a draw and the scenario's packings, and a
-/// diagnosis would read it as an effect.
+/// diagnosis would read it as an effect. (The stacked-ring lab host, by hand: 1.0e-16 against
+/// 7.8e-2 for the model's packing, 44 s.)
 #[test]
 fn a_study_run_of_a_packing_is_what_synth_logs_of_it() {
     use sheardem::lab::probe::{Study, StudyRun};

@@ -21,8 +21,16 @@ pub struct Tally {
     pub not_computable: usize,
 }
 
-/// One scenario's lines: reproduced, not reproduced, cannot be read; from its full-size runs
-/// and from its quick twins apart.
+/// How one line of the table came out.
+#[derive(Debug, Clone, Copy)]
+enum Outcome {
+    Reproduced = 0,
+    NotReproduced = 1,
+    NotComputable = 2,
+}
+
+/// One scenario's lines by [`Outcome`], from its full-size runs and from its quick twins
+/// apart: the document's tally is their sum.
 #[derive(Debug, Default, Clone, Copy)]
 struct ScenarioLines {
     full: [usize; 3],
@@ -30,13 +38,17 @@ struct ScenarioLines {
 }
 
 impl ScenarioLines {
-    fn count(&mut self, run: &RunData, outcome: usize) {
+    fn count(&mut self, run: &RunData, outcome: Outcome) {
         let counts = if run.is_quick() {
             &mut self.quick
         } else {
             &mut self.full
         };
-        counts[outcome] += 1;
+        counts[outcome as usize] += 1;
+    }
+
+    fn all(&self, outcome: Outcome) -> usize {
+        self.full[outcome as usize] + self.quick[outcome as usize]
     }
 }
 
@@ -83,10 +95,11 @@ fn difference(r: &SeedRow, x: f64) -> String {
 }
 
 /// The table's lines for one of the seed's rows: one per applicable run, full size first.
+/// A row no committed run applies to is counted in `not_run`; the others by scenario.
 fn lines(
     r: &SeedRow,
     runs: &[RunData],
-    tally: &mut Tally,
+    not_run: &mut usize,
     by_scenario: &mut BTreeMap<String, ScenarioLines>,
     out: &mut String,
 ) {
@@ -103,7 +116,7 @@ fn lines(
         accepted(r)
     );
     if applicable.is_empty() {
-        tally.not_run += 1;
+        *not_run += 1;
         let _ = writeln!(out, "{head}| no committed run | | | not run |");
         return;
     }
@@ -114,20 +127,17 @@ fn lines(
             .or_default();
         match compute(&r.quantity, run) {
             None => {
-                tally.not_computable += 1;
-                counts.count(run, 2);
+                counts.count(run, Outcome::NotComputable);
                 let _ = writeln!(out, "{head}| {name} | - | | cannot be read from this run |");
             }
             Some(x) => {
                 let verdict = match r.judge(x) {
                     Verdict::Reproduced => {
-                        tally.reproduced += 1;
-                        counts.count(run, 0);
+                        counts.count(run, Outcome::Reproduced);
                         "reproduced"
                     }
                     Verdict::NotReproduced => {
-                        tally.not_reproduced += 1;
-                        counts.count(run, 1);
+                        counts.count(run, Outcome::NotReproduced);
                         "**not reproduced**"
                     }
                 };
@@ -217,11 +227,18 @@ pub fn write(results: &Path, out: &Path, notes: Option<&Path>) -> Result<Tally> 
         md.push_str("| (none committed) | | | | | | |\n");
     }
     let mut table = String::new();
-    let mut tally = Tally::default();
+    let mut not_run = 0;
     let mut by_scenario = BTreeMap::new();
     for r in &seed_rows {
-        lines(r, &runs, &mut tally, &mut by_scenario, &mut table);
+        lines(r, &runs, &mut not_run, &mut by_scenario, &mut table);
     }
+    let sum = |o: Outcome| by_scenario.values().map(|c: &ScenarioLines| c.all(o)).sum();
+    let tally = Tally {
+        reproduced: sum(Outcome::Reproduced),
+        not_reproduced: sum(Outcome::NotReproduced),
+        not_computable: sum(Outcome::NotComputable),
+        not_run,
+    };
     let _ = writeln!(
         md,
         "\n## Summary\n\n{} of the seed's numbers: {} lines reproduced, {} not reproduced, {} \
